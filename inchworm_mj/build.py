@@ -1,0 +1,178 @@
+"""Parameters -> MuJoCo model: loads the MJCF template in ``models/`` and fills it in with MjSpec.
+
+The silicone body is a Hencky bar-chain: ``body.hinges`` elastic hinges at the midpoints of
+equal cells of the free span between the feet, each with the stiffness of its cell
+(1/k = integral of dx / EI over the cell, so the stiffness-reducing blocks enter through EI)
+and Kelvin-Voigt damping. A chain of n hinges reproduces the cantilever tip compliance
+L^3 / 3EI to a factor 1 - 1/(4 n^2). See docs/architecture.md for why not the flexcomp rod.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from inchworm_mj.assets import models_dir
+from inchworm_mj.params import ConfigError, Params
+from inchworm_mj.sma.spring import geometry
+
+MIN_FRICTION = 1e-5  # MuJoCo's smallest contact friction (mjMINMU)
+
+
+@dataclass(frozen=True)
+class BodyLayout:
+    """Where the chain's pieces sit along the robot (m, from the rear end of the body)."""
+
+    hinge_x: tuple[float, ...]
+    hinge_stiffness_nm_rad: tuple[float, ...]
+    span_m: float
+    neutral_z_m: float
+    flexural_rigidity_nm2: float
+
+
+def strip_rigidity(p: Params) -> float:
+    """E I of the plain strip (N m^2)."""
+    b = p.body
+    return b.young_pa * b.width_m * b.thickness_m**3 / 12.0
+
+
+def block_rigidity(p: Params) -> float:
+    """E I of the strip with a block standing on it (composite rectangle section, N m^2)."""
+    b = p.body
+    a1, z1 = b.width_m * b.thickness_m, b.thickness_m / 2
+    a2, z2 = b.block_width_m * b.block_height_m, b.thickness_m + b.block_height_m / 2
+    zc = (a1 * z1 + a2 * z2) / (a1 + a2)
+    i = (b.width_m * b.thickness_m**3 / 12 + a1 * (z1 - zc) ** 2
+         + b.block_width_m * b.block_height_m**3 / 12 + a2 * (z2 - zc) ** 2)
+    return b.young_pa * i
+
+
+def block_centres(p: Params) -> list[float]:
+    """x of each block centre (m): evenly spaced in the free span."""
+    a, span = p.feet.size_m, p.body.length_m - 2 * p.feet.size_m
+    n = p.body.block_count
+    return [a + span * (i + 1) / (n + 1) for i in range(n)]
+
+
+def layout(p: Params) -> BodyLayout:
+    """Hinge positions and stiffnesses of the bar-chain."""
+    a = p.feet.size_m
+    span = p.body.length_m - 2 * a
+    if span <= 0:
+        raise ConfigError("body.length_m: must exceed twice feet.size_m")
+    n = p.body.hinges
+    cell = span / n
+    ei, ei_block = strip_rigidity(p), block_rigidity(p)
+    blocks = [(c - p.body.block_length_m / 2, c + p.body.block_length_m / 2) for c in block_centres(p)]
+    xs, ks = [], []
+    for j in range(n):
+        lo, hi = a + j * cell, a + (j + 1) * cell
+        covered = sum(max(0.0, min(hi, b1) - max(lo, b0)) for b0, b1 in blocks)
+        compliance = (cell - covered) / ei + covered / ei_block
+        xs.append(a + (j + 0.5) * cell)
+        ks.append(1.0 / compliance)
+    return BodyLayout(tuple(xs), tuple(ks), span, a + p.body.thickness_m / 2, ei)
+
+
+def _template() -> mujoco.MjSpec:
+    return mujoco.MjSpec.from_file(str(models_dir() / "scene.xml"))
+
+
+def _box(body: mujoco.MjsBody, x0: float, x1: float, z0: float, z1: float, width: float, origin: np.ndarray,
+         density: float, name: str, cls: mujoco.MjsDefault) -> None:
+    body.add_geom(
+        name=name, type=mujoco.mjtGeom.mjGEOM_BOX, default=cls,
+        pos=[(x0 + x1) / 2 - origin[0], 0.0, (z0 + z1) / 2 - origin[2]],
+        size=[(x1 - x0) / 2, width / 2, (z1 - z0) / 2], density=density,
+    )
+
+
+def build_spec(p: Params) -> mujoco.MjSpec:
+    """The parameterised MjSpec of scene + robot (not yet compiled)."""
+    spec = _template()
+    lay = layout(p)
+    a, t, L, w = p.feet.size_m, p.body.thickness_m, p.body.length_m, p.body.width_m
+    z_bot, z_top = a, a + t
+    c = p.contact
+    spec.option.timestep = c.timestep_s
+    spec.option.noslip_iterations = c.noslip_iterations
+
+    silicone = spec.find_default("silicone")
+    block_cls = spec.find_default("block")
+    foot_cls = spec.find_default("foot")
+    hinge_cls = spec.find_default("flex_hinge")
+
+    floor = spec.geom("floor")
+    floor.solref = [c.contact_timeconst_s, 1.0]
+    spec.material("surface").rgba = [*p.surface.rgb, 1.0]
+    spec.texture("surface").rgb1 = list(p.surface.rgb)
+    spec.texture("surface").rgb2 = [0.92 * v for v in p.surface.rgb]
+
+    # rear foot = root body, origin at its centre
+    rear = spec.body("rear_foot")
+    rear_origin = np.array([a / 2, 0.0, a / 2])
+    rear.pos = rear_origin.tolist()
+    rg = spec.geom("rear_foot")
+    rg.size = [a / 2, a / 2, a / 2]
+    rg.density = p.feet.density_kg_m3
+    rg.solref = [c.contact_timeconst_s, 1.0]
+    spec.site("rear_sole").pos = [0, 0, -a / 2]
+    spec.site("rear_sole").size = [0.55 * a, 0.55 * a, 0.1 * a]
+
+    # strip pieces: rigid over the rear foot up to hinge 1, then one cell per hinge
+    edges = [0.0, *lay.hinge_x, L]
+    _box(rear, edges[0], edges[1], z_bot, z_top, w, rear_origin, p.body.density_kg_m3, "strip_0", silicone)
+    parent, origin = rear, rear_origin
+    for j, (x, k) in enumerate(zip(lay.hinge_x, lay.hinge_stiffness_nm_rad), start=1):
+        seg_origin = np.array([x, 0.0, lay.neutral_z_m])
+        seg = parent.add_body(name=f"segment_{j}", pos=(seg_origin - origin).tolist())
+        seg.add_joint(name=f"hinge_{j}", default=hinge_cls, stiffness=[k, 0, 0],
+                      damping=k * p.body.viscous_time_s)
+        _box(seg, edges[j], edges[j + 1], z_bot, z_top, w, seg_origin, p.body.density_kg_m3, f"strip_{j}", silicone)
+        parent, origin = seg, seg_origin
+
+    # front foot: welded to the last cell (no joint)
+    front_origin = np.array([L - a / 2, 0.0, a / 2])
+    front = parent.add_body(name="front_foot", pos=(front_origin - origin).tolist())
+    front.add_geom(name="front_foot", type=mujoco.mjtGeom.mjGEOM_BOX, default=foot_cls, size=[a / 2] * 3,
+                   density=p.feet.density_kg_m3, solref=[c.contact_timeconst_s, 1.0])
+    front.add_site(name="front_sole", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0, -a / 2],
+                   size=[0.55 * a, 0.55 * a, 0.1 * a], rgba=[0, 0, 0, 0])
+
+    # stiffness-reducing blocks on the top face, owned by the piece under their centre
+    pieces = [(rear, rear_origin)] + [(spec.body(f"segment_{j}"), np.array([x, 0, lay.neutral_z_m]))
+                                      for j, x in enumerate(lay.hinge_x, start=1)]
+    for i, xc in enumerate(block_centres(p)):
+        owner = int(np.searchsorted(np.array(edges[1:-1]), xc))
+        body, org = pieces[owner]
+        _box(body, xc - p.body.block_length_m / 2, xc + p.body.block_length_m / 2, z_top,
+             z_top + p.body.block_height_m, p.body.block_width_m, org, p.body.density_kg_m3, f"block_{i}", block_cls)
+
+    # spring connectors: symmetric about the middle, installed_length apart, on the rigid end pieces
+    s = p.spring
+    half = s.installed_length_m / 2
+    x_rear, x_front = L / 2 - half, L / 2 + half
+    if not (edges[0] < x_rear <= edges[1]):
+        raise ConfigError(
+            f"spring.installed_length_m: got {s.installed_length_m!r}; allowed: "
+            f"{L - 2 * edges[1]:.4f} to {L:.4f} m (connectors must sit on the rigid foot pieces)")
+    spring_mass = geometry(s).mass_kg
+    for body, org, x, name in ((rear, rear_origin, x_rear, "rear_anchor"), (front, front_origin, x_front, None)):
+        pos = [x - org[0], 0.0, s.attach_height_m - org[2]]
+        site = spec.site("rear_anchor") if name else body.add_site(name="front_anchor", size=[0.0008])
+        site.pos = pos
+        # half the spring's weight hangs on each connector
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0006], pos=pos, mass=spring_mass / 2,
+                      contype=0, conaffinity=0, rgba=[0.75, 0.75, 0.78, 1])
+
+    for eq in ("rear_stick", "front_stick"):
+        spec.equality(eq).solref = [c.stick_timeconst_s, 1.0]
+        spec.equality(eq).data[0:3] = [0.0, 0.0, -a / 2]
+    return spec
+
+
+def build_model(p: Params) -> mujoco.MjModel:
+    """Compile the model for these parameters."""
+    return build_spec(p).compile()

@@ -1,0 +1,98 @@
+"""The ``inchworm-mj`` command line: argument parsing only; the work is in the modules it calls.
+
+Shared options mean the same everywhere: ``--surface``, ``--cycles``, ``--current`` (A),
+``--duty``, ``--period`` (s), ``--config`` (TOML), ``--surface-file``, ``--out``, ``--quiet``.
+Bad input ends with one line naming the field and what is allowed, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from inchworm_mj.params import ConfigError, Params, load_params
+from inchworm_mj.sim import SimulationError
+
+# modules that add subcommands: each has register(subparsers, parents)
+COMMAND_MODULES = ["inchworm_mj.experiments.surfaces"]
+
+RUN_FLAGS = {"surface": "--surface", "current_a": "--current", "duty": "--duty", "period_s": "--period",
+             "cycles": "--cycles"}
+
+
+class UsageError(Exception):
+    """Bad command-line input (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        raise UsageError(message)
+
+
+def run_options() -> argparse.ArgumentParser:
+    """Options that choose the robot, surface and drive."""
+    p = _Parser(add_help=False)
+    g = p.add_argument_group("run")
+    g.add_argument("--surface", help="surface name (wood, paper, sandpaper, or one in --surface-file)")
+    g.add_argument("--surface-file", type=Path, help="TOML file of surfaces (default: built-in models/surfaces.toml)")
+    g.add_argument("--current", type=float, help="heater current amplitude, A (paper: 4)")
+    g.add_argument("--duty", type=float, help="duty cycle in (0, 1] (paper: 0.25)")
+    g.add_argument("--period", type=float, help="drive period, s (paper: 240)")
+    g.add_argument("--cycles", type=int, help="number of drive periods to simulate")
+    g.add_argument("--config", type=Path, help="TOML file overriding any parameter (see models/params.toml)")
+    return p
+
+
+def output_options(default_out: str) -> argparse.ArgumentParser:
+    """``--out`` and ``--quiet``."""
+    p = _Parser(add_help=False)
+    p.add_argument("--out", type=Path, default=Path(default_out), help=f"output (default: {default_out})")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def params_from_args(args: argparse.Namespace, **run_overrides: object) -> Params:
+    """Defaults < --config file < command-line flags."""
+    run = {"surface": getattr(args, "surface", None), "current_a": getattr(args, "current", None),
+           "duty": getattr(args, "duty", None), "period_s": getattr(args, "period", None),
+           "cycles": getattr(args, "cycles", None), **run_overrides}
+    try:
+        return load_params(getattr(args, "config", None), {"run": run}, getattr(args, "surface_file", None))
+    except ConfigError as exc:
+        msg = str(exc)
+        for field, flag in RUN_FLAGS.items():
+            if msg.startswith(f"run.{field}:") and run.get(field) is not None:
+                msg = flag + msg[len(f"run.{field}"):]
+        if msg.startswith("surface:") and run.get("surface") is not None:
+            msg = "--surface" + msg[len("surface"):]
+        raise ConfigError(msg) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="inchworm-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub, {"run": run_options, "output": output_options})
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args) or 0)
+    except (UsageError, ConfigError) as exc:
+        print(f"inchworm-mj: error: {exc}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        print(f"inchworm-mj: simulation error: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("inchworm-mj: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Experiments: each runs simulations, tabulates and plots (thin callers of sim.simulate)."""

@@ -1,0 +1,112 @@
+"""``simulate`` and ``compare-surfaces``: the paper's crawling experiment (section 4, Figure 20)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from inchworm_mj import outputs
+from inchworm_mj.params import ConfigError, Params, surface_names
+from inchworm_mj.progress import Progress
+from inchworm_mj.sim import Result, simulate
+
+SURFACE_COLUMNS = ("surface", "displacement_mm_per_cycle", "speed_mm_s", "max_sma_temp_c")
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    params = params_from_args(args)
+    result = simulate(params, progress=Progress(f"simulate {params.surface.name}", not args.quiet))
+    write_run(args.out, result)
+    s = result.summary()
+    print(f"{s['surface']}: {s['displacement_mm_per_cycle']:.2f} mm/cycle, {s['speed_mm_s']:.4f} mm/s, "
+          f"peak SMA {s['max_sma_temp_c']:.1f} C, real-time factor {s['realtime_factor']:.0f}  -> {args.out}")
+    return 0
+
+
+def write_run(out: Path, result: Result) -> None:
+    """DIR/trajectory.csv and DIR/summary.json."""
+    outputs.write_trajectory(out / "trajectory.csv", result)
+    outputs.write_json(out / "summary.json", result.summary())
+
+
+def _simulate_quiet(params: Params) -> Result:
+    return simulate(params)
+
+
+def compare(params_list: list[Params], workers: int | None = None, progress: Progress | None = None) -> list[Result]:
+    """Simulate each parameter set, in parallel processes across the local cores."""
+    workers = workers or min(len(params_list), os.cpu_count() or 1)
+    results: list[Result] = []
+    if workers <= 1:
+        for i, p in enumerate(params_list):
+            results.append(simulate(p))
+            if progress:
+                progress(i + 1, len(params_list))
+        return results
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_simulate_quiet, p) for p in params_list]
+        for i, f in enumerate(futures):
+            results.append(f.result())
+            if progress:
+                progress(i + 1, len(params_list))
+    return results
+
+
+def plot_displacement(results: list[Result], path: Path) -> None:
+    """Centre-of-mass displacement against time for each surface (like the paper's Figure 20)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in results:
+        t = r.trajectory.array("t_s")
+        x = r.trajectory.array("com_x_m")
+        ax.plot(t, (x - x[0]) * 1e3, label=r.params.surface.description or r.params.surface.name)
+    run = results[0].params.run
+    for k in range(run.cycles):
+        ax.axvspan(k * run.period_s, k * run.period_s + run.duty * run.period_s, color="tab:red", alpha=0.08, lw=0)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("displacement of the centre of mass (mm)")
+    ax.set_title(f"{run.current_a:g} A, duty {run.duty:g}, period {run.period_s:g} s (shaded: heater on)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    outputs.save_figure(fig, path)
+    plt.close(fig)
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    names = [s.strip() for s in args.surfaces.split(",") if s.strip()]
+    known = surface_names(args.surface_file)
+    for n in names:
+        if n not in known:
+            raise ConfigError(f"--surfaces: unknown surface {n!r}; allowed: {', '.join(known)}")
+    if not names:
+        raise ConfigError(f"--surfaces: empty; allowed: a comma-separated list of {', '.join(known)}")
+    params_list = [params_from_args(args, surface=n) for n in names]
+    results = compare(params_list, progress=Progress(f"compare-surfaces ({len(names)} runs)", not args.quiet))
+    rows = [[r.summary()[c] for c in SURFACE_COLUMNS] for r in results]
+    outputs.write_csv(args.out / "surfaces.csv", SURFACE_COLUMNS, rows)
+    plot_displacement(results, args.out / "displacement.png")
+    print(f"{'surface':<10} {'mm/cycle':>9} {'mm/s':>8} {'peak SMA C':>11}")
+    for row in rows:
+        print(f"{row[0]:<10} {row[1]:9.2f} {row[2]:8.4f} {row[3]:11.1f}")
+    print(f"-> {args.out / 'surfaces.csv'}, {args.out / 'displacement.png'}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction, parents: dict) -> None:
+    p = sub.add_parser("simulate", parents=[parents["run"](), parents["output"]("out/simulate")],
+                       help="run the crawling experiment; writes DIR/trajectory.csv and DIR/summary.json")
+    p.set_defaults(func=run_simulate)
+    p = sub.add_parser("compare-surfaces", parents=[parents["run"](), parents["output"]("out/surfaces")],
+                       help="crawl on several surfaces in parallel; writes DIR/surfaces.csv, DIR/displacement.png")
+    p.add_argument("--surfaces", default="wood,paper,sandpaper", help="comma-separated surface names")
+    p.set_defaults(func=run_compare)

@@ -1,0 +1,66 @@
+"""Direction-dependent stick/slip friction of a bristled foot (pure functions, no MuJoCo).
+
+Coefficients come as triples ordered [forward, backward, sideways]; forward is sliding in +x,
+the crawl direction. For a sliding direction (ux, uy) the coefficient interpolates on an
+ellipse between the along-track value (forward or backward by the sign of ux) and the
+sideways value, so any direction gets a well-defined limit.
+
+Each foot is either *stuck* (held at its stick point by a constraint that supplies whatever
+tangential force is needed) or *sliding* (Coulomb friction with the kinetic coefficient of the
+sliding direction). A stuck foot breaks away when the force needed to hold it exceeds the
+static limit for the direction it would slide in, which is opposite to the holding force (its
+velocity is ~0 and carries no direction); a sliding foot sticks again once its speed falls
+below a small threshold.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from inchworm_mj.params import FootFriction
+
+FORWARD, BACKWARD, SIDEWAYS = 0, 1, 2
+
+
+def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: float) -> float:
+    """Friction coefficient for sliding along (ux, uy) (any length; zero gives the forward value)."""
+    norm = math.hypot(ux, uy)
+    if norm == 0.0:
+        return coeffs[FORWARD]
+    cx, cy = ux / norm, uy / norm
+    along = coeffs[FORWARD] if cx >= 0.0 else coeffs[BACKWARD]
+    return 1.0 / math.sqrt((cx / along) ** 2 + (cy / coeffs[SIDEWAYS]) ** 2)
+
+
+class FootState(NamedTuple):
+    """Stick/slip decision for one foot for the next step."""
+
+    stuck: bool
+    kinetic_mu: float  # coefficient the contact uses while sliding
+
+
+def next_state(
+    foot: FootFriction,
+    stuck: bool,
+    hold_fx: float,
+    hold_fy: float,
+    normal_n: float,
+    vx: float,
+    vy: float,
+    stick_speed: float,
+) -> FootState:
+    """Stick/slip state after one step.
+
+    ``hold_fx, hold_fy``: tangential force (N) the stick constraint applies to a stuck foot;
+    ``normal_n``: the foot's normal load (N); ``vx, vy``: sole velocity (m/s).
+    """
+    if stuck:
+        # it would slide opposite to the force holding it
+        limit = directional_coefficient(foot.static, -hold_fx, -hold_fy) * normal_n
+        if normal_n <= 0.0 or math.hypot(hold_fx, hold_fy) > limit:
+            return FootState(False, directional_coefficient(foot.kinetic, -hold_fx, -hold_fy))
+        return FootState(True, directional_coefficient(foot.kinetic, -hold_fx, -hold_fy))
+    if normal_n > 0.0 and math.hypot(vx, vy) < stick_speed:
+        return FootState(True, directional_coefficient(foot.kinetic, vx, vy))
+    return FootState(False, directional_coefficient(foot.kinetic, vx, vy))

@@ -1,0 +1,339 @@
+"""Parameters of the robot and of a run: frozen dataclasses in SI units, loaded from TOML.
+
+Defaults and their sources live in ``models/params.toml`` and ``models/surfaces.toml``; this
+module only knows the schema. TOML keys ending in ``_c`` are degrees Celsius and become the
+matching ``_k`` field in kelvin. Every bad value raises :class:`ConfigError`, whose message is
+one line naming the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from inchworm_mj.assets import models_dir
+
+ZERO_C_IN_K = 273.15
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown or out of range."""
+
+
+def _positive(**kw: Any) -> Any:
+    return field(metadata={"rule": "positive"}, **kw)
+
+
+def _nonneg(**kw: Any) -> Any:
+    return field(metadata={"rule": "nonnegative"}, **kw)
+
+
+def _fraction(**kw: Any) -> Any:
+    return field(metadata={"rule": "fraction"}, **kw)
+
+
+def _check_rules(obj: Any, section: str) -> None:
+    for f in dataclasses.fields(obj):
+        rule = f.metadata.get("rule")
+        value = getattr(obj, f.name)
+        name = f"{section}.{f.name}"
+        if rule is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"{name}: got {value!r}; allowed: a finite number")
+        if rule == "positive" and value <= 0:
+            raise ConfigError(f"{name}: got {value!r}; allowed: a number > 0")
+        if rule == "nonnegative" and value < 0:
+            raise ConfigError(f"{name}: got {value!r}; allowed: a number >= 0")
+        if rule == "fraction" and not 0 < value <= 1:
+            raise ConfigError(f"{name}: got {value!r}; allowed: a number in (0, 1]")
+
+
+@dataclass(frozen=True)
+class BodyParams:
+    """Silicone body strip (m, kg/m^3, Pa) and its stiffness-reducing blocks."""
+
+    length_m: float = _positive()
+    width_m: float = _positive()
+    thickness_m: float = _positive()
+    density_kg_m3: float = _positive()
+    young_pa: float = _positive()
+    hinges: int = _positive()
+    viscous_time_s: float = _nonneg()
+    block_count: int = _nonneg()
+    block_length_m: float = _positive()
+    block_width_m: float = _positive()
+    block_height_m: float = _positive()
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "body")
+        for name in ("hinges", "block_count"):
+            if not isinstance(getattr(self, name), int):
+                raise ConfigError(f"body.{name}: got {getattr(self, name)!r}; allowed: a whole number")
+
+
+@dataclass(frozen=True)
+class FeetParams:
+    """Cube feet (m, kg/m^3)."""
+
+    size_m: float = _positive()
+    density_kg_m3: float = _positive()
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "feet")
+
+
+@dataclass(frozen=True)
+class SpringParams:
+    """NiTi helical spring: geometry (m), material (SI), transformation temperatures (K)."""
+
+    wire_diameter_m: float = _positive()
+    coil_diameter_m: float = _positive()
+    active_coils: float = _positive()
+    austenite_length_m: float = _positive()
+    martensite_set_m: float = _nonneg()
+    installed_length_m: float = _positive()
+    attach_height_m: float = _positive()
+    shear_modulus_austenite_pa: float = _positive()
+    shear_modulus_martensite_pa: float = _positive()
+    density_kg_m3: float = _positive()
+    specific_heat_j_kgk: float = _positive()
+    latent_heat_j_kg: float = _nonneg()
+    resistivity_martensite_ohm_m: float = _positive()
+    resistivity_austenite_ohm_m: float = _positive()
+    austenite_start_k: float = _positive()
+    austenite_finish_k: float = _positive()
+    martensite_start_k: float = _positive()
+    martensite_finish_k: float = _positive()
+    stress_coeff_austenite_pa_k: float = _positive()
+    stress_coeff_martensite_pa_k: float = _positive()
+    max_temp_k: float = _positive()
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "spring")
+        if self.coil_diameter_m <= self.wire_diameter_m:
+            raise ConfigError("spring.coil_diameter_m: must exceed spring.wire_diameter_m")
+        if not self.austenite_start_k < self.austenite_finish_k:
+            raise ConfigError("spring.austenite_finish_c: must be above spring.austenite_start_c")
+        if not self.martensite_finish_k < self.martensite_start_k:
+            raise ConfigError("spring.martensite_start_c: must be above spring.martensite_finish_c")
+
+
+@dataclass(frozen=True)
+class ThermalParams:
+    """Heat exchange of the spring with the air."""
+
+    ambient_k: float = _positive()
+    convection_w_m2k: float = _nonneg()
+    emissivity: float = _nonneg()
+    latent_heat: bool = True
+    phase_change: bool = True
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "thermal")
+        if self.emissivity > 1:
+            raise ConfigError(f"thermal.emissivity: got {self.emissivity!r}; allowed: 0 to 1")
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Integrator and contact settings (s, m/s)."""
+
+    timestep_s: float = _positive()
+    contact_timeconst_s: float = _positive()
+    stick_timeconst_s: float = _positive()
+    stick_speed_m_s: float = _positive()
+    noslip_iterations: int = _nonneg()
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "contact")
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """What to run: surface name, square-wave drive (A, s), length and sampling."""
+
+    surface: str = "sandpaper"
+    current_a: float = _nonneg(default=4.0)
+    duty: float = _fraction(default=0.25)
+    period_s: float = _positive(default=240.0)
+    cycles: int = _positive(default=3)
+    settle_s: float = _nonneg(default=1.0)
+    record_hz: float = _positive(default=10.0)
+
+    def __post_init__(self) -> None:
+        _check_rules(self, "run")
+        if not isinstance(self.cycles, int):
+            raise ConfigError(f"run.cycles: got {self.cycles!r}; allowed: a whole number >= 1")
+
+
+@dataclass(frozen=True)
+class FootFriction:
+    """Coefficients of one foot, each ordered [forward, backward, sideways]."""
+
+    static: tuple[float, float, float]
+    kinetic: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A test surface: friction of each foot on it, and its colour for rendering."""
+
+    name: str
+    rear: FootFriction
+    front: FootFriction
+    description: str = ""
+    rgb: tuple[float, float, float] = (0.6, 0.5, 0.4)
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Params:
+    """Everything one simulation needs."""
+
+    body: BodyParams
+    feet: FeetParams
+    spring: SpringParams
+    thermal: ThermalParams
+    contact: ContactParams
+    run: RunParams
+    surface: Surface
+
+    def replace_run(self, **changes: Any) -> "Params":
+        """A copy with run fields changed (``surface`` may be a name or a :class:`Surface`)."""
+        surface = changes.pop("surface", None)
+        new = dataclasses.replace(self, run=dataclasses.replace(self.run, **changes))
+        if isinstance(surface, Surface):
+            return dataclasses.replace(new, surface=surface, run=dataclasses.replace(new.run, surface=surface.name))
+        if surface is not None:
+            return dataclasses.replace(
+                new, surface=load_surface(surface), run=dataclasses.replace(new.run, surface=surface)
+            )
+        return new
+
+
+_SECTIONS = {
+    "body": BodyParams,
+    "feet": FeetParams,
+    "spring": SpringParams,
+    "thermal": ThermalParams,
+    "contact": ContactParams,
+    "run": RunParams,
+}
+
+
+def _read_toml(path: Path | str) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config: file {str(path)!r} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config: {path} is not valid TOML ({exc})") from None
+
+
+def _default_file(name: str) -> Path:
+    return models_dir() / name
+
+
+def _section_kwargs(cls: type, section: str, table: dict[str, Any]) -> dict[str, Any]:
+    names = {f.name for f in dataclasses.fields(cls)}
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key.endswith("_c") and key[:-2] + "_k" in names:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"{section}.{key}: got {value!r}; allowed: a temperature in degrees C")
+            out[key[:-2] + "_k"] = float(value) + ZERO_C_IN_K
+        elif key in names:
+            out[key] = value
+        else:
+            allowed = sorted(n[:-2] + "_c" if n.endswith("_k") else n for n in names)
+            raise ConfigError(f"{section}.{key}: unknown key; allowed: {', '.join(allowed)}")
+    return out
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    merged = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    for key, value in override.items():
+        if key not in _SECTIONS:
+            raise ConfigError(f"config: unknown section [{key}]; allowed: {', '.join(_SECTIONS)}")
+        if not isinstance(value, dict):
+            raise ConfigError(f"config: [{key}] must be a table")
+        # a user's _c key replaces the default's _c key for the same field
+        merged.setdefault(key, {}).update(value)
+    return merged
+
+
+def _triple(value: Any, name: str) -> tuple[float, float, float]:
+    ok = isinstance(value, (list, tuple)) and len(value) == 3
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in value)
+    if not ok:
+        raise ConfigError(f"{name}: got {value!r}; allowed: [forward, backward, sideways], each > 0")
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def surface_from_table(name: str, table: dict[str, Any]) -> Surface:
+    """Build a :class:`Surface` from its TOML table."""
+    allowed = {"description", "static", "kinetic", "rgb", "source", "rear", "front"}
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(f"surface.{name}.{key}: unknown key; allowed: {', '.join(sorted(allowed))}")
+
+    def foot(which: str) -> FootFriction:
+        sub = table.get(which, {})
+        static = _triple(sub.get("static", table.get("static")), f"surface.{name}.{which}.static")
+        kinetic = _triple(sub.get("kinetic", table.get("kinetic")), f"surface.{name}.{which}.kinetic")
+        for s, k, label in zip(static, kinetic, ("forward", "backward", "sideways")):
+            if k > s:
+                raise ConfigError(
+                    f"surface.{name}.{which}.kinetic: {label} kinetic {k} exceeds static {s}; allowed: kinetic <= static"
+                )
+        return FootFriction(static=static, kinetic=kinetic)
+
+    rgb = table.get("rgb", (0.6, 0.5, 0.4))
+    return Surface(
+        name=name,
+        rear=foot("rear"),
+        front=foot("front"),
+        description=str(table.get("description", "")),
+        rgb=(float(rgb[0]), float(rgb[1]), float(rgb[2])),
+        source=str(table.get("source", "")),
+    )
+
+
+def surface_names(surface_file: Path | str | None = None) -> list[str]:
+    """Names of the surfaces in a surface file (default: the built-in ones)."""
+    return list(_read_toml(surface_file or _default_file("surfaces.toml")))
+
+
+def load_surface(name: str, surface_file: Path | str | None = None) -> Surface:
+    """Load one named surface from a surface file (default: ``models/surfaces.toml``)."""
+    tables = _read_toml(surface_file or _default_file("surfaces.toml"))
+    if name not in tables:
+        raise ConfigError(f"surface: unknown surface {name!r}; allowed: {', '.join(tables)}")
+    return surface_from_table(name, tables[name])
+
+
+def load_params(
+    config: Path | str | None = None,
+    overrides: dict[str, dict[str, Any]] | None = None,
+    surface_file: Path | str | None = None,
+) -> Params:
+    """Defaults, then a user TOML file, then explicit overrides (``{"run": {"current_a": 3}}``)."""
+    tables = _read_toml(_default_file("params.toml"))
+    if config is not None:
+        tables = _merge(tables, _read_toml(config))
+    if overrides:
+        tables = _merge(tables, {k: {kk: vv for kk, vv in v.items() if vv is not None} for k, v in overrides.items()})
+    built: dict[str, Any] = {}
+    for section, cls in _SECTIONS.items():
+        try:
+            built[section] = cls(**_section_kwargs(cls, section, tables.get(section, {})))
+        except TypeError as exc:  # a missing key in a section
+            raise ConfigError(f"{section}: {exc}") from None
+    surface = load_surface(built["run"].surface, surface_file)
+    return Params(surface=surface, **built)

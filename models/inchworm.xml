@@ -1,0 +1,59 @@
+<!-- Inchworm robot template. Sizes here are placeholders: build.py sets every dimension,
+     mass, stiffness and friction from the parameters (models/params.toml) and adds the
+     elastic-body chain between the two feet. See models/README.md for provenance. -->
+<mujoco model="inchworm">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
+
+  <default>
+    <default class="silicone">
+      <geom rgba="0.93 0.55 0.25 1" condim="3" contype="1" conaffinity="1"/>
+    </default>
+    <default class="foot">
+      <geom type="box" rgba="0.25 0.55 0.85 1" condim="3" priority="1"/>
+    </default>
+    <default class="block">
+      <geom type="box" rgba="0.95 0.7 0.35 1" contype="0" conaffinity="0"/>
+    </default>
+    <default class="flex_hinge">
+      <joint type="hinge" axis="0 1 0"/>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="rear_foot">
+      <freejoint name="root"/>
+      <geom name="rear_foot" class="foot" size="0.005 0.005 0.005"/>
+      <site name="rear_sole" type="box" size="0.0055 0.0055 0.001" rgba="0 0 0 0"/>
+      <site name="rear_anchor" size="0.0008" rgba="0.8 0.8 0.8 1"/>
+    </body>
+  </worldbody>
+
+  <tendon>
+    <!-- the NiTi spring between its two connectors; its force is the SMA actuator's -->
+    <spatial name="sma_spring" width="0.0015" rgba="0.75 0.75 0.78 1">
+      <site site="rear_anchor"/>
+      <site site="front_anchor"/>
+    </spatial>
+  </tendon>
+
+  <actuator>
+    <!-- act = [temperature K, martensite fraction]; dynamics and force come from Python
+         callbacks (inchworm_mj/sim.py) integrating the SMA model (inchworm_mj/sma/). -->
+    <general name="sma" tendon="sma_spring" dyntype="user" actdim="2" gaintype="fixed" gainprm="0"
+             biastype="user" ctrllimited="true" ctrlrange="0 10"/>
+  </actuator>
+
+  <equality>
+    <!-- stick constraints: a sticking foot is held at its stick point (friction.py decides) -->
+    <connect name="rear_stick" body1="rear_foot" body2="world" anchor="0 0 -0.005" active="false"/>
+    <connect name="front_stick" body1="front_foot" body2="world" anchor="0 0 -0.005" active="false"/>
+  </equality>
+
+  <sensor>
+    <touch name="rear_normal" site="rear_sole"/>
+    <touch name="front_normal" site="front_sole"/>
+    <framelinvel name="rear_vel" objtype="site" objname="rear_sole"/>
+    <framelinvel name="front_vel" objtype="site" objname="front_sole"/>
+  </sensor>
+</mujoco>
