@@ -4,7 +4,7 @@ The silicone body is a Hencky bar-chain: ``body.hinges`` elastic hinges at the m
 equal cells of the free span between the feet, each with the stiffness of its cell
 (1/k = integral of dx / EI over the cell, so the stiffness-reducing blocks enter through EI)
 and Kelvin-Voigt damping. A chain of n hinges reproduces the cantilever tip compliance
-L^3 / 3EI to a factor 1 - 1/(4 n^2). See docs/architecture.md for why not the flexcomp rod.
+L^3 / 3EI to a factor 1 - 1/(4 n^2). See docs/body_model.md for why not the flexcomp rod.
 """
 
 from __future__ import annotations
@@ -16,9 +16,8 @@ import numpy as np
 
 from inchworm_mj.assets import models_dir
 from inchworm_mj.params import ConfigError, Params
+from inchworm_mj.sma.model import SmaModel
 from inchworm_mj.sma.spring import geometry
-
-MIN_FRICTION = 1e-5  # MuJoCo's smallest contact friction (mjMINMU)
 
 
 @dataclass(frozen=True)
@@ -64,6 +63,11 @@ def layout(p: Params) -> BodyLayout:
         raise ConfigError("body.length_m: must exceed twice feet.size_m")
     n = p.body.hinges
     cell = span / n
+    pitch = span / (p.body.block_count + 1)
+    if p.body.block_count and p.body.block_length_m > pitch:
+        most = int(span / p.body.block_length_m) - 1
+        raise ConfigError(f"body.block_count: got {p.body.block_count}; allowed: 0 to {most} "
+                          f"(more {p.body.block_length_m * 1e3:g} mm blocks would overlap in the span)")
     ei, ei_block = strip_rigidity(p), block_rigidity(p)
     blocks = [(c - p.body.block_length_m / 2, c + p.body.block_length_m / 2) for c in block_centres(p)]
     xs, ks = [], []
@@ -89,28 +93,15 @@ def _box(body: mujoco.MjsBody, x0: float, x1: float, z0: float, z1: float, width
     )
 
 
-def build_spec(p: Params) -> mujoco.MjSpec:
-    """The parameterised MjSpec of scene + robot (not yet compiled)."""
-    spec = _template()
-    lay = layout(p)
-    a, t, L, w = p.feet.size_m, p.body.thickness_m, p.body.length_m, p.body.width_m
-    z_bot, z_top = a, a + t
-    c = p.contact
+def _setup_rear_foot(spec: mujoco.MjSpec, p: Params) -> tuple[mujoco.MjsBody, np.ndarray]:
+    """Size the template's root foot and its sole site; returns the body and its origin (m)."""
+    a, c = p.feet.size_m, p.contact
     spec.option.timestep = c.timestep_s
     spec.option.noslip_iterations = c.noslip_iterations
-
-    silicone = spec.find_default("silicone")
-    block_cls = spec.find_default("block")
-    foot_cls = spec.find_default("foot")
-    hinge_cls = spec.find_default("flex_hinge")
-
-    floor = spec.geom("floor")
-    floor.solref = [c.contact_timeconst_s, 1.0]
+    spec.geom("floor").solref = [c.contact_timeconst_s, 1.0]
     spec.material("surface").rgba = [*p.surface.rgb, 1.0]
     spec.texture("surface").rgb1 = list(p.surface.rgb)
     spec.texture("surface").rgb2 = [0.92 * v for v in p.surface.rgb]
-
-    # rear foot = root body, origin at its centre
     rear = spec.body("rear_foot")
     rear_origin = np.array([a / 2, 0.0, a / 2])
     rear.pos = rear_origin.tolist()
@@ -120,6 +111,43 @@ def build_spec(p: Params) -> mujoco.MjSpec:
     rg.solref = [c.contact_timeconst_s, 1.0]
     spec.site("rear_sole").pos = [0, 0, -a / 2]
     spec.site("rear_sole").size = [0.55 * a, 0.55 * a, 0.1 * a]
+    for eq in ("rear_stick", "front_stick"):
+        spec.equality(eq).solref = [c.stick_timeconst_s, 1.0]
+        spec.equality(eq).data[0:3] = [0.0, 0.0, -a / 2]
+    return rear, rear_origin
+
+
+def build_block_spec(p: Params) -> mujoco.MjSpec:
+    """A lone foot block on the surface (the virtual tribometer): the robot's rear foot alone.
+
+    It keeps the foot's geometry, contact, stick constraint and sensors; the spring, body and
+    front foot are removed.
+    """
+    spec = _template()
+    _setup_rear_foot(spec, p)
+    spec.delete(spec.actuator("sma"))
+    spec.delete(spec.tendon("sma_spring"))
+    spec.delete(spec.site("rear_anchor"))
+    spec.delete(spec.equality("front_stick"))
+    for name in ("front_normal", "front_vel"):
+        spec.delete(spec.sensor(name))
+    return spec
+
+
+def build_spec(p: Params) -> mujoco.MjSpec:
+    """The parameterised MjSpec of scene + robot (not yet compiled)."""
+    spec = _template()
+    lay = layout(p)
+    a, t, L, w = p.feet.size_m, p.body.thickness_m, p.body.length_m, p.body.width_m
+    z_bot, z_top = a, a + t
+    c = p.contact
+
+    silicone = spec.find_default("silicone")
+    block_cls = spec.find_default("block")
+    foot_cls = spec.find_default("foot")
+    hinge_cls = spec.find_default("flex_hinge")
+
+    rear, rear_origin = _setup_rear_foot(spec, p)
 
     # strip pieces: rigid over the rear foot up to hinge 1, then one cell per hinge
     edges = [0.0, *lay.hinge_x, L]
@@ -166,10 +194,7 @@ def build_spec(p: Params) -> mujoco.MjSpec:
         # half the spring's weight hangs on each connector
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0006], pos=pos, mass=spring_mass / 2,
                       contype=0, conaffinity=0, rgba=[0.75, 0.75, 0.78, 1])
-
-    for eq in ("rear_stick", "front_stick"):
-        spec.equality(eq).solref = [c.stick_timeconst_s, 1.0]
-        spec.equality(eq).data[0:3] = [0.0, 0.0, -a / 2]
+    spec.actuator("sma").actdim = SmaModel.from_params(s, p.thermal).state_size  # 3 when embedded
     return spec
 
 

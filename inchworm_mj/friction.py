@@ -25,19 +25,22 @@ FORWARD, BACKWARD, SIDEWAYS = 0, 1, 2
 
 def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: float) -> float:
     """Friction coefficient for sliding along (ux, uy) (any length; zero gives the forward value)."""
-    norm = math.hypot(ux, uy)
-    if norm == 0.0:
-        return coeffs[FORWARD]
-    cx, cy = ux / norm, uy / norm
-    along = coeffs[FORWARD] if cx >= 0.0 else coeffs[BACKWARD]
-    return 1.0 / math.sqrt((cx / along) ** 2 + (cy / coeffs[SIDEWAYS]) ** 2)
+    along = coeffs[FORWARD] if ux >= 0.0 else coeffs[BACKWARD]
+    if uy == 0.0:
+        return along
+    side = coeffs[SIDEWAYS]
+    # 1 / mu^2 = cos^2 / mu_along^2 + sin^2 / mu_side^2
+    return math.hypot(ux, uy) / math.hypot(ux / along, uy / side)
 
 
 class FootState(NamedTuple):
     """Stick/slip decision for one foot for the next step."""
 
     stuck: bool
-    kinetic_mu: float  # coefficient the contact uses while sliding
+    kinetic_mu: float  # coefficient the contact uses while sliding (0 while stuck)
+
+
+STUCK = FootState(True, 0.0)
 
 
 def next_state(
@@ -58,9 +61,9 @@ def next_state(
     if stuck:
         # it would slide opposite to the force holding it
         limit = directional_coefficient(foot.static, -hold_fx, -hold_fy) * normal_n
-        if normal_n <= 0.0 or math.hypot(hold_fx, hold_fy) > limit:
-            return FootState(False, directional_coefficient(foot.kinetic, -hold_fx, -hold_fy))
-        return FootState(True, directional_coefficient(foot.kinetic, -hold_fx, -hold_fy))
-    if normal_n > 0.0 and math.hypot(vx, vy) < stick_speed:
-        return FootState(True, directional_coefficient(foot.kinetic, vx, vy))
+        if normal_n > 0.0 and hold_fx * hold_fx + hold_fy * hold_fy <= limit * limit:
+            return STUCK
+        return FootState(False, directional_coefficient(foot.kinetic, -hold_fx, -hold_fy))
+    if normal_n > 0.0 and vx * vx + vy * vy < stick_speed * stick_speed:
+        return STUCK
     return FootState(False, directional_coefficient(foot.kinetic, vx, vy))

@@ -8,9 +8,17 @@ Per step:
    (written to the foot geom, which has contact priority, so collision detection copies it
    into each of the foot's contacts before the constraint solve);
 2. the drive sets the heater current;
-3. ``mj_step``, in which MuJoCo calls the SMA callbacks: ``mjcb_act_dyn`` advances
-   act = [T (K), xi] with :meth:`SmaModel.step`, ``mjcb_act_bias`` returns the spring tension
-   as the tendon actuator's force.
+3. the SMA state act = [T (K), xi] (embedded assembly: [T, xi, T_sleeve]) of the tendon actuator
+   is advanced by :meth:`SmaModel.step` (an exact discrete update; MuJoCo's own act_dot stays 0),
+   and the force law at the new state, affine in the tendon length L (the spring law
+   tension = k(xi) (L - L_A - xi delta_L) exactly, eq. 7 as its tangent at the current L), is
+   written into the actuator's affine bias; ``forcerange`` clamps it to tension (connectors
+   cannot push).
+All of this runs in one Python callback, ``mjcb_control``, which MuJoCo calls inside
+``mj_step`` after collision detection and before actuation and the constraint solve: one
+crossing from C to Python per step instead of three (act_dyn, act_bias, and a stepping loop).
+Do not call ``mj_forward`` on a running Simulation's data from outside: the hook ignores a
+repeated call at the same time, but use ``mj_kinematics`` when only positions are needed.
 """
 
 from __future__ import annotations
@@ -23,14 +31,16 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from inchworm_mj.build import MIN_FRICTION, build_model
+from inchworm_mj.build import build_model
+from inchworm_mj.contact import StickSlipFoot
 from inchworm_mj.drive import Drive, SquareWave
-from inchworm_mj.friction import next_state
 from inchworm_mj.params import Params
+from inchworm_mj.sma.cycle import sma_cycle_s
 from inchworm_mj.sma.model import SmaModel
 
 INITIAL_MARTENSITE = 0.99  # eq. 15: full martensite is held at 0.99
 MAX_SPEED_M_S = 1.0  # a 60 mm crawler moving faster than this has blown up
+CHECK_EVERY = 100  # steps between blow-up checks when not recording
 
 
 class SimulationError(RuntimeError):
@@ -40,20 +50,21 @@ class SimulationError(RuntimeError):
 _ACTIVE: dict[int, "Simulation"] = {}
 
 
-def _act_dyn(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-    sim = _ACTIVE[d._address]
-    adr = sim._act_adr
-    temp, xi = d.act[adr], d.act[adr + 1]
-    dt = sim._dt
-    new_temp, new_xi = sim.sma.step(temp, xi, d.ctrl[i], d.ten_length[sim._tendon], d.ten_velocity[sim._tendon], dt)
-    d.act_dot[adr] = (new_temp - temp) / dt
-    d.act_dot[adr + 1] = (new_xi - xi) / dt
-    return 0.0
+def _control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    """mjcb_control: runs inside mj_step after collision detection, before actuation and the solve."""
+    sim = _ACTIVE.get(d._address)
+    if sim is not None:  # None: data no running Simulation owns (e.g. one still being set up)
+        sim._control()
 
 
-def _act_bias(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
-    sim = _ACTIVE[d._address]
-    return -sim.sma.force(d.ten_length[sim._tendon], d.act[sim._act_adr + 1])
+def _build_model(params: Params) -> mujoco.MjModel:
+    """``build_model`` with the hook off: MuJoCo runs it on compile-time data Python cannot wrap."""
+    mujoco.set_mjcb_control(None)
+    try:
+        return build_model(params)
+    finally:
+        if _ACTIVE:
+            mujoco.set_mjcb_control(_control)
 
 
 @dataclass
@@ -73,9 +84,9 @@ class Trajectory:
 class Simulation:
     """One robot on one surface, stepped in drive time (t = 0 when the drive starts)."""
 
-    def __init__(self, params: Params, drive: Drive | None = None, sma_callbacks: bool = True) -> None:
+    def __init__(self, params: Params, drive: Drive | None = None) -> None:
         self.params = params
-        self.model = build_model(params)
+        self.model = _build_model(params)
         self.data = mujoco.MjData(self.model)
         self.sma = SmaModel.from_params(params.spring, params.thermal)
         run = params.run
@@ -86,28 +97,26 @@ class Simulation:
         self._actuator = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "sma")
         self._act_adr = int(m.actuator_actadr[self._actuator])
         self._root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
-        self._feet = []
-        for name, foot in (("rear", params.surface.rear), ("front", params.surface.front)):
-            self._feet.append(_Foot(
-                friction=foot,
-                geom=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{name}_foot"),
-                site=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_sole"),
-                eq=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"{name}_stick"),
-                normal_adr=int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{name}_normal")]),
-                vel_adr=int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{name}_vel")]),
-            ))
-        self._stick_speed = params.contact.stick_speed_m_s
+        stick_speed = params.contact.stick_speed_m_s
+        self._feet = [StickSlipFoot(m, self.data, "rear", params.surface.rear, stick_speed),
+                      StickSlipFoot(m, self.data, "front", params.surface.front, stick_speed)]
         self.data.act[self._act_adr] = params.thermal.ambient_k
         self.data.act[self._act_adr + 1] = INITIAL_MARTENSITE
-        self._callbacks = sma_callbacks
-        if sma_callbacks:
-            mujoco.set_mjcb_act_dyn(_act_dyn)
-            mujoco.set_mjcb_act_bias(_act_bias)
-            _ACTIVE[self.data._address] = self
-        mujoco.mj_forward(m, self.data)
+        self._act_end = self._act_adr + self.sma.state_size
+        self.data.act[self._act_adr + 2:self._act_end] = params.thermal.ambient_k  # embedded: sleeve temperature
         self._t0 = 0.0
+        self._driving = False  # heater off while settling
+        mujoco.mj_forward(m, self.data)
+        self._last_control_time = math.nan
+        # views into fixed buffers, made once (each attribute access builds a new view)
+        self._act, self._ctrl = self.data.act, self.data.ctrl
+        self._length, self._velocity = self.data.actuator_length, self.data.actuator_velocity
+        self._bias = m.actuator_biasprm[self._actuator]
+        mujoco.set_mjcb_control(_control)
+        _ACTIVE[self.data._address] = self
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
         self._t0 = self.data.time
+        self._driving = True
 
     # -- state ---------------------------------------------------------------------------
     @property
@@ -156,37 +165,28 @@ class Simulation:
         )
 
     # -- stepping ------------------------------------------------------------------------
-    def _update_feet(self) -> None:
-        m, d = self.model, self.data
-        sensors = d.sensordata
-        row = 0  # stick-constraint rows come first in efc, in equality order
-        for foot in self._feet:
-            if foot.stuck:
-                hold_fx, hold_fy = d.efc_force[row], d.efc_force[row + 1]
-                row += 3
-            else:
-                hold_fx = hold_fy = 0.0
-            v = foot.vel_adr
-            state = next_state(foot.friction, foot.stuck, hold_fx, hold_fy, sensors[foot.normal_adr],
-                               sensors[v], sensors[v + 1], self._stick_speed)
-            sole = d.site_xpos[foot.site]
-            if state.stuck:
-                if not foot.stuck:
-                    m.eq_data[foot.eq, 3:5] = sole[:2]
-                    d.eq_active[foot.eq] = 1
-                m.eq_data[foot.eq, 5] = sole[2]  # the stick holds x and y only
-                m.geom_friction[foot.geom, 0] = MIN_FRICTION
-            else:
-                if foot.stuck:
-                    d.eq_active[foot.eq] = 0
-                m.geom_friction[foot.geom, 0] = state.kinetic_mu
-            foot.stuck = state.stuck
+    def _control(self) -> None:
+        """Per-step hook (once per step time; a repeated call at the same time does nothing)."""
+        d = self.data
+        now = d.time
+        if now == self._last_control_time:
+            return
+        self._last_control_time = now
+        self._feet[1].update(d, self._feet[0].update(d, 0))
+        current = self.drive.current(now - self._t0) if self._driving else 0.0
+        a, adr, act = self._actuator, self._act_adr, self._act
+        self._ctrl[a] = current
+        length = float(self._length[a])
+        state = self.sma.step(float(act[adr]), float(act[adr + 1]), current, length, float(self._velocity[a]),
+                              self._dt, *act[adr + 2:self._act_end])
+        act[adr:self._act_end] = state
+        tension, slope = self.sma.tension_line(length, state[0], state[1])
+        bias = self._bias
+        bias[0], bias[1] = slope * length - tension, -slope  # force = -tension (affine in L), clamped to tension
 
-    def step(self) -> None:
-        """One physics step."""
-        self._update_feet()
-        self.data.ctrl[self._actuator] = self.drive.current(self.time_s)
-        mujoco.mj_step(self.model, self.data)
+    def step(self, nstep: int = 1) -> None:
+        """``nstep`` physics steps."""
+        mujoco.mj_step(self.model, self.data, nstep)
 
     def check(self) -> None:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
@@ -194,49 +194,39 @@ class Simulation:
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(np.isfinite(d.qvel)):
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (non-finite accelerations); "
-                f"reduce contact.timestep_s (now {self._dt}) or raise contact.contact_timeconst_s")
+                f"reduce contact.timestep_s (now {self._dt} s; 0.002 is stable) and keep the "
+                f"contact.*_timeconst_s at least twice the timestep")
         speed = float(np.max(np.abs(d.qvel[:3])))
         if speed > MAX_SPEED_M_S:
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (robot speed {speed:.1f} m/s); "
-                f"reduce contact.timestep_s (now {self._dt}) or raise body.viscous_time_s")
+                f"reduce contact.timestep_s (now {self._dt} s; 0.002 is stable) or check the spring "
+                f"and body stiffness ([spring] shear moduli, body.young_pa)")
         if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
             raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
 
     def advance_to(self, t_s: float, every: int = 0, on_sample: Callable[[], None] | None = None) -> None:
         """Step until drive time ``t_s``; call ``on_sample`` every ``every`` steps."""
         n = max(0, int(round((t_s - self.time_s) / self._dt)))
-        for k in range(1, n + 1):
-            self.step()
-            if every and k % every == 0:
-                self.check()
-                if on_sample is not None:
-                    on_sample()
-        self.check()
+        chunk = every or CHECK_EVERY
+        while n > 0:
+            k = min(chunk, n)
+            self.step(k)
+            n -= k
+            self.check()
+            if every and k == every and on_sample is not None:
+                on_sample()
 
     def close(self) -> None:
-        """Uninstall the SMA callbacks."""
-        if self._callbacks and _ACTIVE.pop(self.data._address, None) is not None and not _ACTIVE:
-            mujoco.set_mjcb_act_dyn(None)
-            mujoco.set_mjcb_act_bias(None)
-        self._callbacks = False
+        """Uninstall the callbacks."""
+        if _ACTIVE.pop(self.data._address, None) is not None and not _ACTIVE:
+            mujoco.set_mjcb_control(None)
 
     def __enter__(self) -> "Simulation":
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-@dataclass
-class _Foot:
-    friction: object
-    geom: int
-    site: int
-    eq: int
-    normal_adr: int
-    vel_adr: int
-    stuck: bool = False
 
 
 @dataclass
@@ -266,6 +256,7 @@ class Result:
             "speed_mm_s": displacement * 1e3 / duration,
             "max_sma_temp_c": float(np.max(traj.array("sma_temp_k"))) - 273.15,
             "min_martensite_frac": float(np.min(traj.array("martensite_frac"))),
+            "sma_cycle_s": sma_cycle_s(traj.array("t_s"), traj.array("current_a"), traj.array("martensite_frac")),
             "wall_s": self.wall_s,
             "realtime_factor": self.sim_s / self.wall_s if self.wall_s > 0 else float("inf"),
         }

@@ -1,0 +1,120 @@
+"""The virtual tribometer: a lone foot block on the surface, pulled by a slowly ramped force.
+
+It steps the very same stick/slip foot (:class:`inchworm_mj.contact.StickSlipFoot`) the robot
+uses, so it shows what the coefficients in a surface file really do in the simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from inchworm_mj.build import build_block_spec
+from inchworm_mj.contact import StickSlipFoot
+from inchworm_mj.params import Params
+
+DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "sideways": (0.0, 1.0)}
+PULL_HEIGHT_M = 0.001  # the pull acts 1 mm above the sole, so the cube does not tip
+SLIDE_DISTANCE_M = 2e-3  # the test ends after 2 mm of sliding
+SLIDE_SPEED_M_S = 1e-3  # sliding starts when the block passes 1 mm/s (sticking creep is ~nm/s)
+
+
+@dataclass(frozen=True)
+class RampResult:
+    """One drag test: breakaway force and the coefficients it implies (N, m, s)."""
+
+    direction: str
+    normal_n: float
+    breakaway_force_n: float
+    static_mu: float
+    kinetic_mu: float
+    t_s: np.ndarray
+    force_n: np.ndarray
+    displacement_m: np.ndarray
+
+
+class FootBlock:
+    """A foot block on the floor, settled, with one pulling force (N) along a unit direction."""
+
+    def __init__(self, params: Params, foot: str = "rear", settle_s: float = 0.5) -> None:
+        self.model = build_block_spec(params).compile()
+        self.data = mujoco.MjData(self.model)
+        friction = params.surface.rear if foot == "rear" else params.surface.front
+        self.foot = StickSlipFoot(self.model, self.data, "rear", friction, params.contact.stick_speed_m_s)
+        self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
+        self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
+        mujoco.mj_forward(self.model, self.data)
+        self.run(settle_s, lambda t: 0.0, (1.0, 0.0))
+        self.origin = self.position()
+
+    def position(self) -> np.ndarray:
+        """Sole-centre position in the plane (m)."""
+        return self.data.site_xpos[self.foot.site, :2].copy()
+
+    def _pull(self, force: float, direction: tuple[float, float]) -> None:
+        d = self.data
+        f = np.array([direction[0] * force, direction[1] * force, 0.0])
+        point = d.site_xpos[self.foot.site] + np.array([0.0, 0.0, PULL_HEIGHT_M])
+        d.xfrc_applied[self._body, :3] = f
+        d.xfrc_applied[self._body, 3:] = np.cross(point - d.xipos[self._body], f)
+
+    def run(self, duration_s: float, force_at, direction: tuple[float, float], every: int = 0):
+        """Step for ``duration_s`` with force ``force_at(t)``; returns samples (t, F, travel) every ``every`` steps."""
+        m, d = self.model, self.data
+        t0 = d.time
+        n = int(round(duration_s / m.opt.timestep))
+        rows = []
+        for k in range(n):
+            self.foot.update(d, 0)
+            force = force_at(d.time - t0)
+            self._pull(force, direction)
+            mujoco.mj_step(m, d)
+            if every and k % every == 0:
+                rows.append((d.time - t0, force, float(np.dot(self.position() - self.origin, direction))))
+        return rows
+
+
+def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | None = None,
+         record_hz: float = 500.0) -> RampResult:
+    """Pull with a force rising at ``rate_n_s`` (default: 2 x the static limit in 10 s) until it slides."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction: got {direction!r}; allowed: {', '.join(DIRECTIONS)}")
+    block = FootBlock(params, foot)
+    u = DIRECTIONS[direction]
+    coeffs = (params.surface.rear if foot == "rear" else params.surface.front)
+    index = ("forward", "backward", "sideways").index(direction)
+    limit = coeffs.static[index] * block.weight_n
+    rate = rate_n_s or limit / 5.0
+    every = max(1, int(round(1.0 / (record_hz * block.model.opt.timestep))))
+    rows: list[tuple[float, float, float]] = []
+    while not rows or (rows[-1][2] < SLIDE_DISTANCE_M and rows[-1][1] < 3.0 * limit):
+        t_done = rows[-1][0] if rows else 0.0
+        rows += [(t + t_done, f, x) for t, f, x in block.run(0.1, lambda t: rate * (t + t_done), u, every)]
+    t, force, travel = (np.array(c) for c in zip(*rows))
+    speed = np.gradient(travel, t)
+    moving = np.nonzero(speed > SLIDE_SPEED_M_S)[0]
+    if travel[-1] < SLIDE_DISTANCE_M or len(moving) == 0:
+        raise RuntimeError(f"the block did not slide {direction} under {force[-1]:.4f} N")
+    k = int(moving[0])
+    breakaway = float(force[k])
+    # kinetic: m a = F - mu_k N over the sliding part, from a quadratic fit of travel(t)
+    sl = slice(k + 1, len(t))
+    accel = 2.0 * np.polyfit(t[sl], travel[sl], 2)[0]
+    mass = block.weight_n / -block.model.opt.gravity[2]
+    kinetic = float(np.mean(force[sl]) - mass * accel) / block.weight_n
+    return RampResult(direction, block.weight_n, breakaway, breakaway / block.weight_n, kinetic, t, force, travel)
+
+
+def creep_speed(params: Params, direction: str, load_fraction: float = 0.5, duration_s: float = 60.0,
+                foot: str = "rear") -> float:
+    """Mean speed (m/s) of the block held by ``load_fraction`` of its static limit for ``duration_s``."""
+    block = FootBlock(params, foot)
+    u = DIRECTIONS[direction]
+    coeffs = (params.surface.rear if foot == "rear" else params.surface.front)
+    force = load_fraction * coeffs.static[("forward", "backward", "sideways").index(direction)] * block.weight_n
+    block.run(1.0, lambda t: force * min(1.0, t), u)  # load it, let the elastic offset settle
+    start = block.position()
+    block.run(duration_s, lambda t: force, u)
+    return float(np.dot(block.position() - start, u)) / duration_s
