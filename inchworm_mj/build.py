@@ -194,7 +194,10 @@ def build_spec(p: Params) -> mujoco.MjSpec:
         # half the spring's weight hangs on each connector
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0006], pos=pos, mass=spring_mass / 2,
                       contype=0, conaffinity=0, rgba=[0.75, 0.75, 0.78, 1])
-    spec.actuator("sma").actdim = SmaModel.from_params(s, p.thermal).state_size  # 3 when embedded
+    spec.actuator("sma").actdim = SmaModel.from_params(s, p.thermal).state_size  # SMA state incl. kinetic memory
+    tendon = spec.tendon("sma_spring")  # coil-bind: a close-wound spring cannot pull shorter than L_A
+    tendon.limited, tendon.range = mujoco.mjtLimited.mjLIMITED_TRUE, [s.austenite_length_m, 1.0]
+    tendon.solref_limit = [c.contact_timeconst_s, 1.0]
     return spec
 
 

@@ -1,7 +1,8 @@
 """The ``inchworm-mj`` command line: argument parsing only; the work is in the modules it calls.
 
 Shared options mean the same everywhere: ``--surface``, ``--cycles``, ``--current`` (A),
-``--duty``, ``--period`` (s), ``--config`` (TOML), ``--surface-file``, ``--out``, ``--quiet``.
+``--duty``, ``--period`` (s), ``--config`` (TOML), ``--surface-file``, ``--out``, ``--quiet``,
+``--assembly``, ``--kinetics``, ``--force-law``.
 Bad input ends with one line naming the field and what is allowed, exit status 2.
 """
 
@@ -13,11 +14,15 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from inchworm_mj.params import ConfigError, Params, load_params
+from inchworm_mj.params import ASSEMBLIES, FORCE_LAWS, KINETIC_LAWS, ConfigError, Params, load_params
 from inchworm_mj.sim import SimulationError
 
 # modules that add subcommands: each has register(subparsers, parents)
-COMMAND_MODULES = ["inchworm_mj.experiments.surfaces"]
+COMMAND_MODULES = ["inchworm_mj.experiments.surfaces", "inchworm_mj.render", "inchworm_mj.fit.commands", "inchworm_mj.bridge.cli",
+                   "inchworm_mj.experiments.response",
+                   "inchworm_mj.experiments.gait",
+                   "inchworm_mj.experiments.bench", "inchworm_mj.experiments.assembly",
+                   "inchworm_mj.experiments.models", "inchworm_mj.fit.sma"]
 
 RUN_FLAGS = {"surface": "--surface", "current_a": "--current", "duty": "--duty", "period_s": "--period",
              "cycles": "--cycles"}
@@ -32,9 +37,19 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def run_options() -> argparse.ArgumentParser:
-    """Options that choose the robot, surface and drive."""
+def sma_options() -> argparse.ArgumentParser:
+    """Options that choose the SMA model: assembly, phase kinetics, force law."""
     p = _Parser(add_help=False)
+    g = p.add_argument_group("SMA model")
+    g.add_argument("--assembly", choices=ASSEMBLIES, help="spring in air (external, paper) or inside silicone (embedded)")
+    g.add_argument("--kinetics", choices=KINETIC_LAWS, help="phase kinetics (default tanaka, the paper's)")
+    g.add_argument("--force-law", choices=FORCE_LAWS, help="spring law (default) or the paper's eq. 7 polynomial")
+    return p
+
+
+def run_options() -> argparse.ArgumentParser:
+    """Options that choose the robot, surface and drive (and the SMA model)."""
+    p = _Parser(add_help=False, parents=[sma_options()])
     g = p.add_argument_group("run")
     g.add_argument("--surface", help="surface name (wood, paper, sandpaper, or one in --surface-file)")
     g.add_argument("--surface-file", type=Path, help="TOML file of surfaces (default: built-in models/surfaces.toml)")
@@ -60,7 +75,9 @@ def params_from_args(args: argparse.Namespace, **run_overrides: object) -> Param
            "duty": getattr(args, "duty", None), "period_s": getattr(args, "period", None),
            "cycles": getattr(args, "cycles", None), **run_overrides}
     try:
-        return load_params(getattr(args, "config", None), {"run": run}, getattr(args, "surface_file", None))
+        sma = {"spring": {"kinetics": getattr(args, "kinetics", None), "force_law": getattr(args, "force_law", None)},
+               "thermal": {"assembly": getattr(args, "assembly", None)}}
+        return load_params(getattr(args, "config", None), {"run": run, **sma}, getattr(args, "surface_file", None))
     except ConfigError as exc:
         msg = str(exc)
         for field, flag in RUN_FLAGS.items():
@@ -75,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="inchworm-mj", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub, {"run": run_options, "output": output_options})
+        importlib.import_module(name).register(sub, {"run": run_options, "output": output_options,
+                                                     "sma": sma_options})
     return parser
 
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Iterator, Sequence
 
 from inchworm_mj.sim import Result
 
@@ -32,18 +33,25 @@ TRAJECTORY_COLUMNS = (
 )
 
 
-def atomic_write_bytes(path: Path | str, payload: bytes) -> None:
-    """Write ``payload`` to ``path`` so that readers never see a partial file."""
+@contextlib.contextmanager
+def atomic_path(path: Path | str) -> Iterator[Path]:
+    """A temp file next to ``path`` to write to: renamed onto ``path`` on success, removed on error."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(payload)
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_bytes(path: Path | str, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` so that readers never see a partial file."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(payload)
 
 
 def write_csv(path: Path | str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:

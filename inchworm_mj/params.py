@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from inchworm_mj.assets import models_dir
+from inchworm_mj.sma.force import PAPER_PRESETS
+from inchworm_mj.sma.kinetics import LAWS as KINETIC_LAWS
 
 ZERO_C_IN_K = 273.15
 
@@ -34,6 +36,12 @@ def _nonneg(**kw: Any) -> Any:
 
 def _fraction(**kw: Any) -> Any:
     return field(metadata={"rule": "fraction"}, **kw)
+
+
+def _check_choice(obj: Any, section: str, name: str, allowed: Any) -> None:
+    value = getattr(obj, name)
+    if value not in allowed:
+        raise ConfigError(f"{section}.{name}: got {value!r}; allowed: {', '.join(allowed)}")
 
 
 def _check_rules(obj: Any, section: str) -> None:
@@ -87,9 +95,15 @@ class FeetParams:
         _check_rules(self, "feet")
 
 
+FORCE_LAWS = ("spring", "paper")
+ASSEMBLIES = ("external", "embedded")
+
+
 @dataclass(frozen=True)
 class SpringParams:
-    """NiTi helical spring: geometry (m), material (SI), transformation temperatures (K)."""
+    """NiTi helical spring: geometry (m), material (SI), transformation temperatures (K), and the
+    phase kinetics (``tanaka`` | ``liang_rogers``) and force law (``spring`` | ``paper``: eq. 7 with
+    a Table 2 preset, or ``paper_coefficients`` [A1, A2, A3, B1, B2, B3] when given)."""
 
     wire_diameter_m: float = _positive()
     coil_diameter_m: float = _positive()
@@ -112,9 +126,21 @@ class SpringParams:
     stress_coeff_austenite_pa_k: float = _positive()
     stress_coeff_martensite_pa_k: float = _positive()
     max_temp_k: float = _positive()
+    kinetics: str = "tanaka"
+    force_law: str = "spring"
+    paper_preset: str = "6mm_contraction"
+    paper_coefficients: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         _check_rules(self, "spring")
+        _check_choice(self, "spring", "kinetics", KINETIC_LAWS)
+        _check_choice(self, "spring", "force_law", FORCE_LAWS)
+        _check_choice(self, "spring", "paper_preset", tuple(PAPER_PRESETS))
+        coeffs = self.paper_coefficients
+        if not (isinstance(coeffs, (list, tuple)) and len(coeffs) in (0, 6) and all(
+                isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in coeffs)):
+            raise ConfigError(f"spring.paper_coefficients: got {coeffs!r}; allowed: [] or [A1, A2, A3, B1, B2, B3]")
+        object.__setattr__(self, "paper_coefficients", tuple(float(c) for c in coeffs))
         if self.coil_diameter_m <= self.wire_diameter_m:
             raise ConfigError("spring.coil_diameter_m: must exceed spring.wire_diameter_m")
         if not self.austenite_start_k < self.austenite_finish_k:
@@ -125,18 +151,27 @@ class SpringParams:
 
 @dataclass(frozen=True)
 class ThermalParams:
-    """Heat exchange of the spring with the air."""
+    """Heat exchange of the spring: with the air (external) or through a silicone sleeve (embedded)."""
 
     ambient_k: float = _positive()
     convection_w_m2k: float = _nonneg()
     emissivity: float = _nonneg()
     latent_heat: bool = True
     phase_change: bool = True
+    assembly: str = "external"
+    silicone_conductivity_w_mk: float = _positive(default=0.25)
+    silicone_density_kg_m3: float = _positive(default=1070.0)
+    silicone_specific_heat_j_kgk: float = _positive(default=1300.0)
+    silicone_diameter_m: float = _positive(default=0.010)
+    silicone_convection_w_m2k: float = _nonneg(default=10.0)
+    silicone_emissivity: float = _nonneg(default=0.9)
 
     def __post_init__(self) -> None:
         _check_rules(self, "thermal")
-        if self.emissivity > 1:
-            raise ConfigError(f"thermal.emissivity: got {self.emissivity!r}; allowed: 0 to 1")
+        _check_choice(self, "thermal", "assembly", ASSEMBLIES)
+        for name in ("emissivity", "silicone_emissivity"):
+            if getattr(self, name) > 1:
+                raise ConfigError(f"thermal.{name}: got {getattr(self, name)!r}; allowed: 0 to 1")
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ Per step:
    (written to the foot geom, which has contact priority, so collision detection copies it
    into each of the foot's contacts before the constraint solve);
 2. the drive sets the heater current;
-3. the SMA state act = [T (K), xi] (embedded assembly: [T, xi, T_sleeve]) of the tendon actuator
+3. the SMA state act = [T (K), xi, kinetic fronts (embedded: + T_sleeve)] of the tendon actuator
    is advanced by :meth:`SmaModel.step` (an exact discrete update; MuJoCo's own act_dot stays 0),
    and the force law at the new state, affine in the tendon length L (the spring law
    tension = k(xi) (L - L_A - xi delta_L) exactly, eq. 7 as its tangent at the current L), is
@@ -102,8 +102,8 @@ class Simulation:
                       StickSlipFoot(m, self.data, "front", params.surface.front, stick_speed)]
         self.data.act[self._act_adr] = params.thermal.ambient_k
         self.data.act[self._act_adr + 1] = INITIAL_MARTENSITE
-        self._act_end = self._act_adr + self.sma.state_size
-        self.data.act[self._act_adr + 2:self._act_end] = params.thermal.ambient_k  # embedded: sleeve temperature
+        self._act_end = self._act_adr + self.sma.state_size  # kinetic fronts (and the embedded sleeve's T)
+        self.data.act[self._act_adr + 2:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)[2:]
         self._t0 = 0.0
         self._driving = False  # heater off while settling
         mujoco.mj_forward(m, self.data)
@@ -177,8 +177,7 @@ class Simulation:
         a, adr, act = self._actuator, self._act_adr, self._act
         self._ctrl[a] = current
         length = float(self._length[a])
-        state = self.sma.step(float(act[adr]), float(act[adr + 1]), current, length, float(self._velocity[a]),
-                              self._dt, *act[adr + 2:self._act_end])
+        state = self.sma.step(act[adr:self._act_end].tolist(), current, length, float(self._velocity[a]), self._dt)
         act[adr:self._act_end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])
         bias = self._bias

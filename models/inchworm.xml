@@ -7,7 +7,7 @@
 
   <default>
     <default class="silicone">
-      <geom rgba="0.93 0.55 0.25 1" condim="3" contype="1" conaffinity="1"/>
+      <geom rgba="0.93 0.55 0.25 1" contype="0" conaffinity="0"/>
     </default>
     <default class="foot">
       <geom type="box" rgba="0.25 0.55 0.85 1" condim="3" priority="1"/>
@@ -38,10 +38,15 @@
   </tendon>
 
   <actuator>
-    <!-- act = [temperature K, martensite fraction]; dynamics and force come from Python
-         callbacks (inchworm_mj/sim.py) integrating the SMA model (inchworm_mj/sma/). -->
+    <!-- ctrl = heater current (A); act = [temperature K, martensite fraction, the kinetics' heating
+         and cooling fronts (+ the silicone sleeve's temperature when embedded)]: build.py sets actdim
+         to SmaModel.state_size (4 or 5); the placeholder below is replaced. Advanced every
+         step by the Python hook in inchworm_mj/sim.py with the SMA model (inchworm_mj/sma/),
+         which also writes the spring law at the current phase into the affine bias.
+         forcerange keeps the force a tension. -->
     <general name="sma" tendon="sma_spring" dyntype="user" actdim="2" gaintype="fixed" gainprm="0"
-             biastype="user" ctrllimited="true" ctrlrange="0 10"/>
+             biastype="affine" biasprm="0 0 0" forcelimited="true" forcerange="-1000 0"
+             ctrllimited="true" ctrlrange="0 10"/>
   </actuator>
 
   <equality>

@@ -54,8 +54,8 @@ def test_stage_kinematics_follow_table_1() -> None:
 
 
 def test_blow_up_is_reported_with_the_parameter_to_change() -> None:
-    p = load_params(overrides={"contact": {"timestep_s": 0.005, "contact_timeconst_s": 0.01,
-                                           "stick_timeconst_s": 0.01},
+    p = load_params(overrides={"contact": {"timestep_s": 0.008, "contact_timeconst_s": 0.016,
+                                           "stick_timeconst_s": 0.016},
                                "run": {"cycles": 1, "period_s": 60.0, "duty": 0.5}})
     with pytest.raises(SimulationError, match="timestep_s"):
         simulate(p)

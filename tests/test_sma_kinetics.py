@@ -1,85 +1,141 @@
-"""Tanaka kinetics: property tests over arbitrary temperature histories, and the full passes."""
+"""Phase kinetics (Tanaka and Liang-Rogers): property tests over arbitrary temperature histories.
+
+Each history is walked with :func:`transform`, carrying the fraction and the branch fronts
+the way the simulator's state does.
+"""
 
 from __future__ import annotations
+
+import math
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from inchworm_mj.params import load_params
-from inchworm_mj.sma.kinetics import TransformationTemps, advance
+from inchworm_mj.sma.kinetics import LAWS, TransformationTemps, branch_shape, transform
 
 P = load_params().spring
-TT = TransformationTemps(P.austenite_start_k, P.austenite_finish_k, P.martensite_start_k,
-                         P.martensite_finish_k, P.stress_coeff_austenite_pa_k, P.stress_coeff_martensite_pa_k)
+TTS = {law: TransformationTemps(P.austenite_start_k, P.austenite_finish_k, P.martensite_start_k,
+                                P.martensite_finish_k, P.stress_coeff_austenite_pa_k,
+                                P.stress_coeff_martensite_pa_k, law) for law in LAWS}
+TT = TTS["tanaka"]
 temps = st.floats(min_value=273.15, max_value=450.0)
 fractions = st.floats(min_value=0.0, max_value=1.0)
 stresses = st.floats(min_value=0.0, max_value=2e8)
+laws = st.sampled_from(LAWS)
 
 
-@given(xi=fractions, history=st.lists(temps, min_size=2, max_size=40), stress=stresses)
-def test_fraction_stays_in_unit_interval(xi, history, stress) -> None:
-    for a, b in zip(history, history[1:]):
-        xi = advance(xi, a, b, stress, stress, TT)
-        assert 0.0 <= xi <= 1.0
+def walk(xi: float, history: list[float], stress: float, tt: TransformationTemps) -> list[float]:
+    """xi after each temperature of the history, starting with fronts at the first temperature."""
+    fronts = (tt.heating_progress(history[0], stress), tt.cooling_progress(history[0], stress))
+    out = [xi]
+    for t in history[1:]:
+        xi, *fronts = transform(xi, *fronts, t, stress, tt)
+        out.append(xi)
+    return out
 
 
-@given(xi=fractions, t=temps, stress=stresses, step=st.floats(min_value=-1e-3, max_value=1e-3))
-def test_fraction_is_continuous(xi, t, stress, step) -> None:
-    # |dxi/dT| <= max(a_A, |a_M|), so a tiny temperature step gives a tiny change
-    bound = max(TT.a_austenite, -TT.a_martensite) * abs(step)
-    assert abs(advance(xi, t, t + step, stress, stress, TT) - xi) <= bound + 1e-15
+def max_slope_per_k(tt: TransformationTemps) -> float:
+    """Bound on |d xi / dT| of a branch started at a band edge (1/K)."""
+    band = min(tt.austenite_finish_k - tt.austenite_start_k, tt.martensite_start_k - tt.martensite_finish_k)
+    return (-math.log(0.01) if tt.law == "tanaka" else math.pi / 2) / band
+
+
+@given(law=laws, xi=fractions, history=st.lists(temps, min_size=2, max_size=40), stress=stresses)
+def test_fraction_stays_in_unit_interval(law, xi, history, stress) -> None:
+    assert all(0.0 <= x <= 1.0 for x in walk(xi, history, stress, TTS[law]))
+
+
+@given(law=laws, xi=fractions, start=st.sampled_from([250.0, 500.0]), t=temps,
+       step=st.floats(min_value=-1e-3, max_value=1e-3))
+def test_fraction_is_continuous(law, xi, start, t, step) -> None:
+    """From a state reached from below or above every band, a tiny step changes xi a little."""
+    tt = TTS[law]
+    _, before, after = walk(xi, [start, t, t + step], 0.0, tt)
+    assert abs(after - before) <= max_slope_per_k(tt) * abs(step) + 1e-15
 
 
 REGIONS = [(250.0, TT.martensite_finish_k), (TT.martensite_start_k, TT.austenite_start_k),
            (TT.austenite_finish_k, 500.0)]
 
 
-@given(xi=fractions, region=st.sampled_from(REGIONS), u=st.lists(st.floats(0.0, 1.0), min_size=2, max_size=20))
-def test_unchanged_outside_the_bands(xi, region, u) -> None:
+@given(law=laws, xi=fractions, region=st.sampled_from(REGIONS),
+       u=st.lists(st.floats(0.0, 1.0), min_size=2, max_size=20))
+def test_unchanged_outside_the_bands(law, xi, region, u) -> None:
     lo, hi = region
-    history = [lo + (hi - lo) * f for f in u]
-    for a, b in zip(history, history[1:]):
-        assert advance(xi, a, b, 0.0, 0.0, TT) == xi
+    assert set(walk(xi, [lo + (hi - lo) * f for f in u], 0.0, TTS[law])) == {xi}
 
 
-@given(xi=fractions, ramp=st.lists(st.floats(min_value=0.0, max_value=5.0), min_size=1, max_size=40),
+@given(law=laws, xi=fractions, ramp=st.lists(st.floats(min_value=0.0, max_value=5.0), min_size=1, max_size=40),
        start=temps, heating=st.booleans())
-def test_monotone_on_monotone_temperature(xi, ramp, start, heating) -> None:
+def test_monotone_on_monotone_temperature(law, xi, ramp, start, heating) -> None:
     sign = 1.0 if heating else -1.0
-    t = start
+    history = [start]
     for dt in ramp:
-        new = advance(xi, t, t + sign * dt, 0.0, 0.0, TT)
-        assert (new <= xi) if heating else (new >= xi)
-        xi, t = new, t + sign * dt
+        history.append(history[-1] + sign * dt)
+    xs = walk(xi, history, 0.0, TTS[law])
+    assert all((b <= a) if heating else (b >= a) for a, b in zip(xs, xs[1:]))
 
 
 @settings(max_examples=200)
-@given(split=st.lists(st.floats(min_value=0.01, max_value=1.0), min_size=1, max_size=30))
-def test_partial_heating_reaches_the_same_fraction(split) -> None:
-    """Stopping and restarting a heating pass anywhere gives the same xi as one pass (no jumps)."""
-    a, b = TT.austenite_start_k - 5, TT.austenite_finish_k + 5
+@given(law=laws, split=st.lists(st.floats(min_value=0.01, max_value=1.0), min_size=1, max_size=30),
+       back_k=st.floats(min_value=0.0, max_value=8.0))
+def test_partial_heating_reaches_the_same_fraction(law, split, back_k) -> None:
+    """Stopping, cooling a little (above M_s) and reheating anywhere gives the same xi as one pass."""
+    tt = TTS[law]
+    a, b = tt.austenite_start_k - 5, tt.austenite_finish_k + 5
     total = sum(split)
-    xi, t = 0.99, a
+    history, t = [a], a
     for s in split:
-        t_next = t + (b - a) * s / total
-        xi = advance(xi, t, t_next, 0.0, 0.0, TT)
-        xi = advance(xi, t_next, t_next - 3.0, 0.0, 0.0, TT)  # cool a little (above Ms: no change)
-        xi = advance(xi, t_next - 3.0, t_next, 0.0, 0.0, TT)
-        t = t_next
-    assert xi == pytest.approx(advance(0.99, a, b, 0.0, 0.0, TT), rel=1e-9)
+        t += (b - a) * s / total
+        history += [t, t - back_k, t]
+    assert walk(0.99, history, 0.0, tt)[-1] == pytest.approx(walk(0.99, [a, b], 0.0, tt)[-1], rel=1e-9, abs=1e-12)
 
 
-def test_full_passes_follow_eq_15() -> None:
-    heated = advance(1.0, 300.0, 400.0, 0.0, 0.0, TT)
-    assert heated == pytest.approx(0.01)
-    assert advance(0.0, 400.0, 300.0, 0.0, 0.0, TT) == pytest.approx(0.99)
+@given(law=laws, u_rev=st.floats(min_value=0.05, max_value=0.95))
+def test_reversal_restarts_from_the_fraction_reached(law, u_rev) -> None:
+    """Heat part-way, cool through the whole martensite band, heat again: the new heating branch
+    starts from the fraction reached on cooling, xi = xi_rev h(u) (no jump at A_s)."""
+    tt = TTS[law]
+    t_rev = tt.austenite_start_k + u_rev * (tt.austenite_finish_k - tt.austenite_start_k)
+    m_mid = (tt.martensite_start_k + tt.martensite_finish_k) / 2
+    xs = walk(1.0, [300.0, t_rev, m_mid, tt.austenite_start_k, tt.austenite_start_k + 0.5], 0.0, tt)
+    xi_heated, xi_cooled, xi_at_as, xi_after = xs[1:]
+    assert xi_heated == pytest.approx(branch_shape(law, u_rev))
+    assert xi_cooled > xi_heated
+    assert xi_at_as == xi_cooled
+    band = tt.austenite_finish_k - tt.austenite_start_k
+    assert xi_after == pytest.approx(xi_cooled * branch_shape(law, 0.5 / band))
 
 
-def test_stress_raises_transformation_temperatures() -> None:
+@given(law=laws, noise=st.lists(st.floats(min_value=-0.5, max_value=0.5), min_size=10, max_size=200))
+def test_noisy_temperature_does_not_ratchet(law, noise) -> None:
+    """A temperature wandering inside a band transforms only as far as its highest excursion."""
+    tt = TTS[law]
+    mid = (tt.austenite_start_k + tt.austenite_finish_k) / 2
+    history = [300.0] + [mid + n for n in noise]
+    final = walk(0.99, history, 0.0, tt)[-1]
+    assert final == pytest.approx(walk(0.99, [300.0, max(history)], 0.0, tt)[-1], rel=1e-12)
+
+
+@pytest.mark.parametrize("law, heated, cooled", [("tanaka", 0.01, 0.99), ("liang_rogers", 0.0, 1.0)])
+def test_full_passes(law, heated, cooled) -> None:
+    """Tanaka: eq. 15 (0.01 / 0.99 after full passes); Liang-Rogers: 0 / 1."""
+    tt = TTS[law]
+    assert walk(1.0, [300.0, 400.0], 0.0, tt)[-1] == pytest.approx(heated, abs=1e-12)
+    assert walk(0.0, [400.0, 300.0], 0.0, tt)[-1] == pytest.approx(cooled, abs=1e-12)
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_stress_raises_transformation_temperatures(law) -> None:
     """eq. 11: M_s and A_s shift up by sigma / C."""
+    tt = TTS[law]
     stress = 50e6  # shifts A_s by 6.25 K
-    mid = (TT.austenite_start_k + TT.austenite_finish_k) / 2
-    plain = advance(1.0, 300.0, mid, 0.0, 0.0, TT)
-    loaded = advance(1.0, 300.0, mid, stress, stress, TT)
-    assert loaded > plain
+    mid = (tt.austenite_start_k + tt.austenite_finish_k) / 2
+    assert walk(1.0, [300.0, mid], stress, tt)[-1] > walk(1.0, [300.0, mid], 0.0, tt)[-1]
+
+
+def test_unknown_law_is_refused() -> None:
+    with pytest.raises(ValueError, match="allowed"):
+        TransformationTemps(1, 2, 3, 2, 1, 1, "brinson")

@@ -34,13 +34,13 @@ def test_temperature_rise_matches_first_order_solution() -> None:
     r = sma.resistance(xi)
     steady = t0 + current**2 * r / sma.conductance_w_k
     tau = sma.heat_capacity_j_k / sma.conductance_w_k
-    dt, temp = 0.002, t0
+    dt, state = 0.002, sma.initial_state(xi)
     for k in range(1, int(3 * tau / dt) + 1):
-        temp, xi = sma.step(temp, xi, current, 0.036, 0.0, dt)
+        state = sma.step(state, current, 0.036, 0.0, dt)
         if k % 5000 == 0:
             expected = first_order_response(k * dt, t0, steady, tau)
-            assert abs(temp - expected) <= 0.01 * (expected - t0)
-    assert xi == 0.99
+            assert abs(state[0] - expected) <= 0.01 * (expected - t0)
+    assert state[1] == 0.99
 
 
 def test_simulated_robot_heats_like_the_analytic_solution() -> None:
@@ -63,9 +63,9 @@ def test_latent_heat_slows_heating_through_the_band() -> None:
     without = SmaModel.from_params(p.spring, load_params(overrides={"thermal": {"latent_heat": False}}).thermal)
 
     def time_to(model: SmaModel, target_k: float) -> float:
-        temp, xi, t = p.thermal.ambient_k, 0.99, 0.0
-        while temp < target_k:
-            temp, xi = model.step(temp, xi, 4.0, 0.036, 0.0, 0.01)
+        state, t = model.initial_state(0.99), 0.0
+        while state[0] < target_k:
+            state = model.step(state, 4.0, 0.036, 0.0, 0.01)
             t += 0.01
         return t
 
@@ -77,11 +77,11 @@ def test_energy_balances_every_step() -> None:
     """m c dT = (I^2 R - losses) dt + H_m dxi, to round-off, through a transformation."""
     p = load_params()
     sma = SmaModel.from_params(p.spring, p.thermal)
-    temp, xi, dt = p.thermal.ambient_k, 0.99, 0.002
+    state, dt = sma.initial_state(0.99), 0.002
     for k in range(60000):
         current = 4.0 if k < 30000 else 0.0
-        power = sma.heat_flow(temp, xi, current)
-        new_temp, new_xi = sma.step(temp, xi, current, 0.036, 0.0, dt)
-        lhs = sma.heat_capacity_j_k * (new_temp - temp)
-        assert lhs == pytest.approx(power * dt + sma.latent_j * (new_xi - xi), rel=1e-9, abs=1e-12)
-        temp, xi = new_temp, new_xi
+        joule, to_air, _ = sma.heat_flows(state, current)
+        new = sma.step(state, current, 0.036, 0.0, dt)
+        lhs = sma.heat_capacity_j_k * (new[0] - state[0])
+        assert lhs == pytest.approx((joule - to_air) * dt + sma.latent_j * (new[1] - state[1]), rel=1e-9, abs=1e-12)
+        state = new

@@ -80,16 +80,22 @@ def plot_displacement(results: list[Result], path: Path) -> None:
     plt.close(fig)
 
 
-def run_compare(args: argparse.Namespace) -> int:
-    from inchworm_mj.cli import params_from_args
-
-    names = [s.strip() for s in args.surfaces.split(",") if s.strip()]
-    known = surface_names(args.surface_file)
+def parse_surface_list(text: str, surface_file: Path | None = None) -> list[str]:
+    """Surface names from a comma-separated ``--surfaces`` value, each one checked."""
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    known = surface_names(surface_file)
     for n in names:
         if n not in known:
             raise ConfigError(f"--surfaces: unknown surface {n!r}; allowed: {', '.join(known)}")
     if not names:
         raise ConfigError(f"--surfaces: empty; allowed: a comma-separated list of {', '.join(known)}")
+    return names
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    names = parse_surface_list(args.surfaces, args.surface_file)
     params_list = [params_from_args(args, surface=n) for n in names]
     results = compare(params_list, progress=Progress(f"compare-surfaces ({len(names)} runs)", not args.quiet))
     rows = [[r.summary()[c] for c in SURFACE_COLUMNS] for r in results]

@@ -1,27 +1,61 @@
-"""One-way spring force law: F = k(xi) (delta - xi delta_L), tension only (N, m, Pa)."""
+"""Spring force laws (N, m, Pa): the one-way spring law F = k(xi) (delta - xi delta_L), and the
+paper's constitutive polynomial (eq. 7) with the Table 2 presets."""
 
 from __future__ import annotations
 
 import math
 
-
-def shear_modulus(xi: float, g_martensite_pa: float, g_austenite_pa: float) -> float:
-    """Shear modulus of the phase mixture (Voigt rule of mixtures), Pa."""
-    return xi * g_martensite_pa + (1.0 - xi) * g_austenite_pa
+import numpy as np
 
 
-def spring_force(length_m: float, xi: float, rate_martensite_n_m: float, rate_austenite_n_m: float,
-                 austenite_length_m: float, martensite_set_m: float) -> float:
-    """Tension (N) of the spring at a given length; 0 when slack (connectors cannot push).
+def spring_line(xi: float, rate_martensite_n_m: float, rate_austenite_n_m: float, austenite_length_m: float,
+                martensite_set_m: float) -> tuple[float, float]:
+    """One-way spring law at phase xi: (rate N/m, unstretched length m), tension = rate (length - unstretched).
 
-    delta = length - austenite length is the elongation over the hot, close-wound length;
-    xi delta_L is the part of it that is martensitic set, recovered on heating.
+    The rate mixes the phases' rates by xi (Voigt mixture of the shear moduli, k = G d^4 / 8 D^3 n);
+    the unstretched length is the hot, close-wound length L_A plus the martensitic set xi delta_L,
+    recovered on heating. Connectors cannot push: the tension is clamped at 0 by the caller.
     """
-    rate = xi * rate_martensite_n_m + (1.0 - xi) * rate_austenite_n_m
-    stretch = length_m - austenite_length_m - xi * martensite_set_m
-    return rate * stretch if stretch > 0.0 else 0.0
+    return (xi * rate_martensite_n_m + (1.0 - xi) * rate_austenite_n_m,
+            austenite_length_m + xi * martensite_set_m)
 
 
 def equivalent_stress(force_n: float, shear_stress_per_force_pa_n: float) -> float:
     """Von Mises equivalent tensile stress (Pa) of the Wahl-corrected wire shear stress."""
     return math.sqrt(3.0) * shear_stress_per_force_pa_n * force_n
+
+
+# -- the paper's constitutive polynomial (eq. 7) ------------------------------------------------
+# Table 2 coefficients in the paper's order A1, A2, A3, B1, B2, B3 [paper Table 2, no units given].
+# Project interpretation (docs/validation.md, "Units of Table 2"): strain in percent contraction
+# from the cold length under the bench load, temperature in degrees C, sigma in Pa = tension /
+# wire cross-section. It is the only one that puts the 10 g bench start at room temperature
+# (sigma / B1 = 124.9 kPa / 6254.5 = 20.0 C at zero strain for the 6 mm spring).
+PAPER_PRESETS: dict[str, tuple[float, float, float, float, float, float]] = {
+    "6mm_contraction": (127.1, -4.0, -0.1, 6254.5, -249.0, 4.2),
+    "7mm_contraction": (-24.7, 5.6, -0.26, 262.75, -45.2, 2.896),
+    "7mm_elongation": (79.8, -6.5, 0.08, 98.9, 26.3, -0.39),
+}
+PAPER_TERMS = ("A1", "A2", "A3", "B1", "B2", "B3")
+
+
+def paper_stress(strain_pct, temp_c, coeffs):
+    """Eq. 7: sigma = A1 e + B1 T + A2 e^2 + B2 T e + A3 e^3 + B3 T e^2 (works on floats and arrays)."""
+    a1, a2, a3, b1, b2, b3 = coeffs
+    e = strain_pct
+    return e * (a1 + e * (a2 + e * a3)) + temp_c * (b1 + e * (b2 + e * b3))
+
+
+def paper_stress_slope(strain_pct: float, temp_c: float, coeffs) -> float:
+    """d sigma / d strain_pct of eq. 7 (stress per percent)."""
+    a1, a2, a3, b1, b2, b3 = coeffs
+    e = strain_pct
+    return a1 + e * (2.0 * a2 + 3.0 * a3 * e) + temp_c * (b2 + 2.0 * b3 * e)
+
+
+def paper_strain(stress: float, temp_c: float, coeffs, guess_pct: float) -> float:
+    """The real root of eq. 7 in strain (percent) nearest ``guess_pct``; NaN if there is none."""
+    a1, a2, a3, b1, b2, b3 = coeffs
+    roots = np.roots([a3, a2 + b3 * temp_c, a1 + b2 * temp_c, b1 * temp_c - stress])
+    real = roots[np.abs(roots.imag) <= 1e-9 * np.maximum(1.0, np.abs(roots.real))].real
+    return float(real[np.argmin(np.abs(real - guess_pct))]) if real.size else math.nan

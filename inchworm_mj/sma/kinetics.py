@@ -1,11 +1,23 @@
-"""Tanaka phase kinetics (paper eqs. 8-15) in incremental form.
+"""Phase kinetics in incremental form: Tanaka (exponential, paper eqs. 8-15) or Liang-Rogers (cosine).
 
-Martensite fraction ``xi`` follows the exponential laws of the paper along the stress-shifted
-temperature ``T - sigma / C``. Written as d(ln xi) = -a_A dT_eff on heating through
-[A_s, A_f] and d(ln(1 - xi)) = a_M dT_eff on cooling through [M_f, M_s], the kinetics restart
-from whatever fraction was reached when the temperature reverses, which is the same as storing
-the fraction at each reversal; xi never jumps, stays in [0, 1], and does not change outside the
-bands. A full heating pass takes xi from 1 to 0.01 and a full cooling pass from 0 to 0.99 (eq. 15).
+Both laws are one branch shape h(u): the share of the parent phase left after a part u in [0, 1]
+of the stress-shifted transformation band has been crossed, h(0) = 1. Heating through
+[A_s, A_f] (u = (T_eff - A_s) / (A_f - A_s)) from the branch's front u_f to u multiplies xi by
+h(u) / h(u_f); cooling through [M_f, M_s] (u = (M_s - T_eff) / (M_s - M_f)) multiplies 1 - xi by
+the same ratio. T_eff = T - sigma/C is the stress-shifted temperature (eq. 11), so b = a / C of
+eqs. 12-13 is built in.
+
+The state carries each branch's front (the furthest progress reached, :func:`transform`), so
+the kinetics restart from whatever fraction was reached when the temperature reverses, the same
+as storing the fraction at each reversal (xi = xi_rev h(u) / h(u_rev)), and re-crossing a part
+of a band already crossed transforms nothing: xi never jumps, stays in [0, 1], does not change
+outside the bands, is monotone on a monotone temperature path, and does not ratchet under a
+wandering temperature (re-applying the branch law from the current fraction at every step would).
+
+- Tanaka: h(u) = 0.01^u, i.e. xi = exp[a_A (A_s - T) + b_A sigma] with a_A = ln(0.01) / (A_s - A_f);
+  a full heating pass takes xi from 1 to 0.01, a full cooling pass 1 - xi from 1 to 0.01 (eq. 15).
+- Liang-Rogers (1990): h(u) = (1 + cos(pi u)) / 2, i.e. xi = xi_0 / 2 [cos(a_A (T - A_s) - b_A sigma) + 1]
+  with a_A = pi / (A_f - A_s); a full pass reaches 0 or 1 exactly.
 """
 
 from __future__ import annotations
@@ -14,11 +26,19 @@ import math
 from dataclasses import dataclass
 
 LN_001 = math.log(0.01)
+LAWS = ("tanaka", "liang_rogers")
+
+
+def branch_shape(law: str, u: float) -> float:
+    """h(u): share of the parent phase left after a part u in [0, 1] of the band."""
+    if law == "tanaka":
+        return math.exp(LN_001 * u)
+    return 0.5 * (1.0 + math.cos(math.pi * u))
 
 
 @dataclass(frozen=True)
 class TransformationTemps:
-    """Stress-free transformation temperatures (K) and stress influence coefficients (Pa/K)."""
+    """Stress-free transformation temperatures (K), stress influence coefficients (Pa/K), kinetic law."""
 
     austenite_start_k: float
     austenite_finish_k: float
@@ -26,48 +46,43 @@ class TransformationTemps:
     martensite_finish_k: float
     stress_coeff_austenite_pa_k: float
     stress_coeff_martensite_pa_k: float
+    law: str = "tanaka"
 
-    @property
-    def a_austenite(self) -> float:
-        """a_A = ln(0.01) / (A_s - A_f)  (1/K, positive)."""
-        return LN_001 / (self.austenite_start_k - self.austenite_finish_k)
+    def __post_init__(self) -> None:
+        if self.law not in LAWS:
+            raise ValueError(f"kinetics law {self.law!r}; allowed: {', '.join(LAWS)}")
 
-    @property
-    def a_martensite(self) -> float:
-        """a_M = ln(0.01) / (M_s - M_f)  (1/K, negative)."""
-        return LN_001 / (self.martensite_start_k - self.martensite_finish_k)
+    def heating_progress(self, temp_k: float, stress_pa: float) -> float:
+        """u of the heating band at this state, clipped to [0, 1]."""
+        t_eff = temp_k - stress_pa / self.stress_coeff_austenite_pa_k
+        u = (t_eff - self.austenite_start_k) / (self.austenite_finish_k - self.austenite_start_k)
+        return min(1.0, max(0.0, u))
 
-
-def _overlap(lo: float, hi: float, band_lo: float, band_hi: float) -> float:
-    return max(0.0, min(hi, band_hi) - max(lo, band_lo))
-
-
-def advance(xi: float, temp_from_k: float, temp_to_k: float, stress_from_pa: float, stress_to_pa: float,
-            tt: TransformationTemps) -> float:
-    """Martensite fraction after the temperature and stress move linearly between two states."""
-    heat_from = temp_from_k - stress_from_pa / tt.stress_coeff_austenite_pa_k
-    heat_to = temp_to_k - stress_to_pa / tt.stress_coeff_austenite_pa_k
-    if heat_to > heat_from:
-        span = _overlap(heat_from, heat_to, tt.austenite_start_k, tt.austenite_finish_k)
-        if span > 0.0:
-            xi = xi * math.exp(-tt.a_austenite * span)
-    cool_from = temp_from_k - stress_from_pa / tt.stress_coeff_martensite_pa_k
-    cool_to = temp_to_k - stress_to_pa / tt.stress_coeff_martensite_pa_k
-    if cool_to < cool_from:
-        span = _overlap(cool_to, cool_from, tt.martensite_finish_k, tt.martensite_start_k)
-        if span > 0.0:
-            xi = 1.0 - (1.0 - xi) * math.exp(tt.a_martensite * span)
-    return xi
+    def cooling_progress(self, temp_k: float, stress_pa: float) -> float:
+        """u of the cooling band at this state, clipped to [0, 1]."""
+        t_eff = temp_k - stress_pa / self.stress_coeff_martensite_pa_k
+        u = (self.martensite_start_k - t_eff) / (self.martensite_start_k - self.martensite_finish_k)
+        return min(1.0, max(0.0, u))
 
 
-def slope(xi: float, temp_k: float, stress_pa: float, heating: bool, tt: TransformationTemps) -> float:
-    """d xi / d T_eff (1/K) on the active branch at this state; 0 outside the band."""
-    if heating:
-        t_eff = temp_k - stress_pa / tt.stress_coeff_austenite_pa_k
-        if tt.austenite_start_k <= t_eff < tt.austenite_finish_k:
-            return -tt.a_austenite * xi
-        return 0.0
-    t_eff = temp_k - stress_pa / tt.stress_coeff_martensite_pa_k
-    if tt.martensite_finish_k < t_eff <= tt.martensite_start_k:
-        return tt.a_martensite * (1.0 - xi)
-    return 0.0
+def transform(xi: float, heat_front: float, cool_front: float, temp_k: float, stress_pa: float,
+              tt: TransformationTemps) -> tuple[float, float, float]:
+    """(xi, heat_front, cool_front) after the state moves to (temp_k, stress_pa).
+
+    The fronts are the furthest band progress u reached on each branch since the other branch
+    last transformed: heating transforms only beyond the heating front, and a transformation on
+    one branch resets the other branch's front to the current state's progress. So a
+    temperature that wanders back and forth inside a band (sensor noise, latent-heat chatter)
+    transforms nothing until it passes its previous extreme (return-point memory), and a new
+    branch restarts from the fraction reached (xi = xi_rev h(u) / h(u_rev)).
+    """
+    u = tt.heating_progress(temp_k, stress_pa)
+    if u > heat_front:
+        xi = xi * branch_shape(tt.law, u) / branch_shape(tt.law, heat_front)
+        heat_front, cool_front = u, tt.cooling_progress(temp_k, stress_pa)
+        return xi, heat_front, cool_front
+    u = tt.cooling_progress(temp_k, stress_pa)
+    if u > cool_front:
+        xi = 1.0 - (1.0 - xi) * branch_shape(tt.law, u) / branch_shape(tt.law, cool_front)
+        heat_front, cool_front = tt.heating_progress(temp_k, stress_pa), u
+    return xi, heat_front, cool_front

@@ -1,0 +1,231 @@
+/* The drive board's state machine: see iw_board.h and docs/protocol.md. */
+#include "iw_board.h"
+
+#include "iw_limits.h"
+
+static size_t send(iw_board *b, uint8_t type, const uint8_t *payload, size_t n, uint8_t *wire)
+{
+    size_t len = iw_frame_build(type, b->seq++, payload, n, wire);
+    b->tx(b->tx_ctx, wire, len);
+    return len;
+}
+
+static void send_nack(iw_board *b, uint16_t seq, uint8_t type, uint8_t reason, uint8_t *wire, size_t *len)
+{
+    uint8_t p[IW_NACK_SIZE];
+    iw_nack m = {seq, type, reason};
+    *len = send(b, IW_NACK, p, iw_pack_nack(&m, p), wire);
+}
+
+static bool heartbeat_ok(const iw_board *b, uint32_t now)
+{
+    return b->heartbeat_seen && (uint32_t)(now - b->last_heartbeat_ms) < IW_WATCHDOG_MS;
+}
+
+static void switch_off(iw_board *b, uint32_t now)
+{
+    if (b->output) {
+        b->output = false;
+        b->was_on = true;
+        b->off_since_ms = now;
+    }
+}
+
+static void latch(iw_board *b, uint8_t code, uint32_t now)
+{
+    switch_off(b, now);
+    if (b->fault == IW_FAULT_NONE) {
+        uint8_t p[IW_FAULT_SIZE], wire[IW_MAX_WIRE + 1];
+        iw_fault_msg m = {code, now};
+        b->fault = code;
+        send(b, IW_FAULT, p, iw_pack_fault(&m, p), wire);
+    }
+}
+
+void iw_board_init(iw_board *b, uint32_t device_id, uint32_t now_ms, uint8_t reset_fault,
+                   iw_tx_fn tx, void *tx_ctx)
+{
+    *b = (iw_board){0};
+    b->tx = tx;
+    b->tx_ctx = tx_ctx;
+    b->device_id = device_id;
+    b->last_telemetry_ms = now_ms;
+    b->measured_ma = IW_NO_CURRENT;
+    b->temp_cdeg = IW_NO_TEMP;
+    if (reset_fault != IW_FAULT_NONE)
+        latch(b, reset_fault, now_ms);
+}
+
+bool iw_board_output(const iw_board *b) { return b->output; }
+
+/* why a well-formed command must not be carried out, or IW_OK */
+static uint8_t refusal(const iw_board *b, const iw_frame *f, uint32_t now)
+{
+    if (f->type == IW_SET_DRIVE) {
+        iw_set_drive d;
+        if (iw_unpack_set_drive(f, &d) != IW_OK)
+            return IW_BAD_LENGTH;
+        if (b->output)
+            return IW_OUTPUT_ON;
+        uint32_t on = iw_on_ms(&d);
+        bool ok = d.period_ms > 0 && d.duty_e4 > 0 && d.duty_e4 <= IW_DUTY_CEILING_E4
+                  && d.current_ma <= IW_MAX_CURRENT_MA && on > 0 && on <= IW_MAX_ON_MS;
+        return ok ? IW_OK : IW_BAD_VALUE;
+    }
+    if (f->type == IW_OUTPUT) {
+        iw_output o;
+        if (iw_unpack_output(f, &o) != IW_OK)
+            return IW_BAD_LENGTH;
+        if (o.on > 1)
+            return IW_BAD_VALUE;
+        if (!o.on || b->output)
+            return IW_OK;
+        if (b->fault != IW_FAULT_NONE)
+            return IW_FAULTED;
+        if (!b->drive_set)
+            return IW_NO_DRIVE;
+        if (!heartbeat_ok(b, now))
+            return IW_NO_HEARTBEAT;
+        uint32_t off_needed = b->drive.period_ms - iw_on_ms(&b->drive);
+        if (b->was_on && (uint64_t)(uint32_t)(now - b->off_since_ms) + IW_OFF_TOLERANCE_MS < off_needed)
+            return IW_OFF_TIME;
+        return IW_OK;
+    }
+    if (f->type == IW_HELLO || f->type == IW_HEARTBEAT || f->type == IW_CLEAR_FAULT)
+        return f->len == 0 ? IW_OK : IW_BAD_LENGTH;
+    return IW_UNKNOWN_TYPE;
+}
+
+static size_t reply_hello(iw_board *b, uint16_t seq, uint8_t *wire)
+{
+    uint8_t p[IW_BOARD_INFO_SIZE];
+    iw_board_info m = {seq, IW_FW_MAJOR, IW_FW_MINOR, IW_FW_PATCH, b->device_id, IW_WATCHDOG_MS,
+                       IW_TELEMETRY_MS, IW_MAX_CURRENT_MA, IW_MAX_ON_MS, IW_DUTY_CEILING_E4};
+    return send(b, IW_HELLO, p, iw_pack_board_info(&m, p), wire);
+}
+
+static void execute(iw_board *b, const iw_frame *f, uint32_t now)
+{
+    if (f->type == IW_HEARTBEAT) {
+        b->heartbeat_seen = true;
+        b->last_heartbeat_ms = now;
+    } else if (f->type == IW_CLEAR_FAULT) {
+        b->fault = IW_FAULT_NONE;
+    } else if (f->type == IW_SET_DRIVE) {
+        iw_unpack_set_drive(f, &b->drive);
+        b->drive_set = true;
+    } else if (f->type == IW_OUTPUT) {
+        iw_output o;
+        iw_unpack_output(f, &o);
+        if (o.on && !b->output) {
+            b->output = true;
+            b->on_since_ms = now;
+        } else if (!o.on) {
+            switch_off(b, now);
+        }
+    }
+}
+
+static bool rx_error(int reason)
+{
+    return reason == IW_BAD_FRAME || reason == IW_BAD_CRC || reason == IW_BAD_VERSION
+           || reason == IW_UNKNOWN_TYPE || reason == IW_BAD_LENGTH;
+}
+
+static void handle(iw_board *b, const uint8_t *raw, int n, uint32_t now)
+{
+    iw_frame f;
+    uint8_t scratch[IW_MAX_WIRE + 1];
+    size_t len;
+    int reason = n < 0 ? IW_BAD_FRAME : iw_frame_parse(raw, (size_t)n, &f);
+    if (reason == IW_OK && f.version != IW_VERSION)
+        reason = IW_BAD_VERSION;
+    if (reason == IW_OK)
+        reason = refusal(b, &f, now);
+    if (rx_error(reason)) { /* counted, NACKed, never acted on */
+        bool header_ok = reason != IW_BAD_FRAME && reason != IW_BAD_CRC;
+        if (b->rx_errors < 0xFFFFu)
+            b->rx_errors++;
+        send_nack(b, header_ok ? f.seq : IW_NO_SEQ, header_ok ? f.type : IW_NO_TYPE, (uint8_t)reason, scratch, &len);
+        return;
+    }
+    bool remembered = f.type != IW_HEARTBEAT; /* heartbeats are never retransmitted */
+    if (remembered && b->have_last && b->last_seq == f.seq && b->last_type == f.type) {
+        b->tx(b->tx_ctx, b->last_reply, b->last_reply_len); /* a retransmission: same reply, not redone */
+        return;
+    }
+    uint8_t *wire = remembered ? b->last_reply : scratch;
+    if (f.type == IW_HELLO) {
+        len = reply_hello(b, f.seq, wire);
+    } else if (reason != IW_OK) {
+        send_nack(b, f.seq, f.type, (uint8_t)reason, wire, &len);
+    } else {
+        uint8_t p[IW_ACK_SIZE];
+        iw_ack m = {f.seq, f.type};
+        execute(b, &f, now);
+        len = send(b, IW_ACK, p, iw_pack_ack(&m, p), wire);
+    }
+    if (remembered) {
+        b->have_last = true;
+        b->last_seq = f.seq;
+        b->last_type = f.type;
+        b->last_reply_len = len;
+    }
+}
+
+void iw_board_rx(iw_board *b, uint8_t byte, uint32_t now_ms)
+{
+    if (byte != 0) {
+        if (b->rx_len < IW_MAX_WIRE)
+            b->rx[b->rx_len++] = byte;
+        else
+            b->rx_overflow = true;
+        return;
+    }
+    if (b->rx_overflow) {
+        handle(b, 0, -1, now_ms);
+    } else if (b->rx_len > 0) {
+        uint8_t raw[IW_MAX_WIRE];
+        handle(b, raw, iw_cobs_decode(b->rx, b->rx_len, raw, sizeof raw), now_ms);
+    }
+    b->rx_len = 0;
+    b->rx_overflow = false;
+}
+
+static uint32_t allowed_ma(const iw_board *b)
+{
+    if (b->output)
+        return (uint32_t)b->drive.current_ma + b->drive.current_ma / 10u + IW_CURRENT_MARGIN_MA;
+    return IW_CURRENT_MARGIN_MA;
+}
+
+void iw_board_tick(iw_board *b, uint32_t now_ms, uint16_t measured_ma, int16_t temp_cdeg)
+{
+    b->measured_ma = measured_ma;
+    b->temp_cdeg = temp_cdeg;
+    if (measured_ma != IW_NO_CURRENT && measured_ma > allowed_ma(b))
+        latch(b, IW_FAULT_OVERCURRENT, now_ms);
+    if (temp_cdeg != IW_NO_TEMP && temp_cdeg >= IW_MAX_TEMP_CDEG)
+        latch(b, IW_FAULT_OVERTEMP, now_ms);
+    if (b->output && !heartbeat_ok(b, now_ms))
+        latch(b, IW_FAULT_WATCHDOG, now_ms);
+    if (b->output && (uint32_t)(now_ms - b->on_since_ms) >= iw_on_ms(&b->drive))
+        switch_off(b, now_ms);
+    if ((uint32_t)(now_ms - b->last_telemetry_ms) >= IW_TELEMETRY_MS) {
+        uint8_t p[IW_TELEMETRY_SIZE], wire[IW_MAX_WIRE + 1];
+        iw_telemetry t;
+        t.flags = (uint8_t)((b->output ? IW_FLAG_OUTPUT : 0) | (b->drive_set ? IW_FLAG_DRIVE_SET : 0)
+                            | (measured_ma != IW_NO_CURRENT ? IW_FLAG_CURRENT_VALID : 0)
+                            | (temp_cdeg != IW_NO_TEMP ? IW_FLAG_TEMP_VALID : 0)
+                            | (heartbeat_ok(b, now_ms) ? IW_FLAG_HEARTBEAT_OK : 0));
+        t.fault = b->fault;
+        t.current_ma = b->drive_set ? b->drive.current_ma : 0;
+        t.measured_ma = measured_ma != IW_NO_CURRENT ? measured_ma : 0;
+        t.temp_cdeg = temp_cdeg != IW_NO_TEMP ? temp_cdeg : 0;
+        t.uptime_ms = now_ms;
+        t.on_ms = b->output ? (uint32_t)(now_ms - b->on_since_ms) : 0;
+        t.rx_errors = b->rx_errors;
+        send(b, IW_TELEMETRY, p, iw_pack_telemetry(&t, p), wire);
+        b->last_telemetry_ms = now_ms;
+    }
+}

@@ -1,0 +1,21 @@
+/* Built-in limits of the drive board. The host reads most of them from the HELLO reply and
+ * never asks for more; the board refuses or stops anything beyond them on its own.
+ * inchworm_mj/bridge/emulator.py (BoardLimits) holds the same numbers; both sides check them
+ * against the "limit" lines of firmware/test_vectors.txt. */
+#ifndef IW_LIMITS_H
+#define IW_LIMITS_H
+
+#define IW_FW_MAJOR 1
+#define IW_FW_MINOR 0
+#define IW_FW_PATCH 0
+
+#define IW_WATCHDOG_MS 500u        /* output off (latched fault) this long after the last HEARTBEAT */
+#define IW_TELEMETRY_MS 200u       /* TELEMETRY period */
+#define IW_MAX_CURRENT_MA 5000u    /* the 5 A constant-current module */
+#define IW_MAX_ON_MS 90000u        /* longest pulse: duty x period */
+#define IW_DUTY_CEILING_E4 5000u   /* duty x 1e4 */
+#define IW_OFF_TOLERANCE_MS 50u    /* host timing jitter allowed on the off-time between pulses */
+#define IW_MAX_TEMP_CDEG 15000     /* over-temperature fault at 150 C (when a sensor is fitted) */
+#define IW_CURRENT_MARGIN_MA 100u  /* over-current fault above commanded + 10 % + this (or this when off) */
+
+#endif

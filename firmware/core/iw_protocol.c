@@ -1,0 +1,243 @@
+/* The board protocol: see iw_protocol.h and docs/protocol.md. */
+#include "iw_protocol.h"
+
+uint16_t iw_crc16(const uint8_t *data, size_t n)
+{
+    uint32_t crc = 0xFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= (uint32_t)data[i] << 8;
+        for (int b = 0; b < 8; b++)
+            crc = ((crc & 0x8000u) ? (crc << 1) ^ 0x1021u : crc << 1) & 0xFFFFu;
+    }
+    return (uint16_t)crc;
+}
+
+size_t iw_cobs_encode(const uint8_t *in, size_t n, uint8_t *out)
+{
+    size_t code_at = 0, o = 1;
+    uint8_t code = 1;
+    for (size_t i = 0; i < n; i++) {
+        if (in[i] != 0) {
+            out[o++] = in[i];
+            code++;
+        }
+        if (in[i] == 0 || code == 0xFFu) {
+            out[code_at] = code;
+            code = 1;
+            code_at = o;
+            if (in[i] == 0 || i + 1 < n)
+                o++;
+            else
+                return o; /* a full block ends the data: no trailing code byte */
+        }
+    }
+    out[code_at] = code;
+    return o;
+}
+
+int iw_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
+{
+    size_t i = 0, o = 0;
+    if (n == 0)
+        return -1;
+    while (i < n) {
+        uint8_t code = in[i++];
+        if (code == 0 || i + code - 1u > n)
+            return -1;
+        for (uint8_t k = 1; k < code; k++) {
+            if (in[i] == 0 || o >= cap)
+                return -1;
+            out[o++] = in[i++];
+        }
+        if (code < 0xFFu && i < n) {
+            if (o >= cap)
+                return -1;
+            out[o++] = 0;
+        }
+    }
+    return (int)o;
+}
+
+static void put16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
+static void put32(uint8_t *p, uint32_t v) { put16(p, (uint16_t)v); put16(p + 2, (uint16_t)(v >> 16)); }
+static uint16_t get16(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
+static uint32_t get32(const uint8_t *p) { return (uint32_t)get16(p) | ((uint32_t)get16(p + 2) << 16); }
+
+size_t iw_frame_build(uint8_t type, uint16_t seq, const uint8_t *payload, size_t n, uint8_t *wire)
+{
+    uint8_t raw[IW_MAX_FRAME];
+    if (n > IW_MAX_FRAME - IW_HEADER_SIZE - IW_CRC_SIZE)
+        return 0;
+    raw[0] = IW_VERSION;
+    raw[1] = type;
+    put16(raw + 2, seq);
+    for (size_t i = 0; i < n; i++)
+        raw[IW_HEADER_SIZE + i] = payload[i];
+    put16(raw + IW_HEADER_SIZE + n, iw_crc16(raw, IW_HEADER_SIZE + n));
+    size_t len = iw_cobs_encode(raw, IW_HEADER_SIZE + n + IW_CRC_SIZE, wire);
+    wire[len] = 0;
+    return len + 1;
+}
+
+int iw_frame_parse(const uint8_t *raw, size_t n, iw_frame *f)
+{
+    if (n < IW_HEADER_SIZE + IW_CRC_SIZE || n > IW_MAX_FRAME)
+        return IW_BAD_FRAME;
+    if (iw_crc16(raw, n - IW_CRC_SIZE) != get16(raw + n - IW_CRC_SIZE))
+        return IW_BAD_CRC;
+    f->version = raw[0];
+    f->type = raw[1];
+    f->seq = get16(raw + 2);
+    f->payload = raw + IW_HEADER_SIZE;
+    f->len = n - IW_HEADER_SIZE - IW_CRC_SIZE;
+    return IW_OK;
+}
+
+size_t iw_pack_set_drive(const iw_set_drive *m, uint8_t *p)
+{
+    put16(p, m->current_ma);
+    put16(p + 2, m->duty_e4);
+    put32(p + 4, m->period_ms);
+    return IW_SET_DRIVE_SIZE;
+}
+
+size_t iw_pack_output(const iw_output *m, uint8_t *p)
+{
+    p[0] = m->on;
+    return IW_OUTPUT_SIZE;
+}
+
+size_t iw_pack_board_info(const iw_board_info *m, uint8_t *p)
+{
+    put16(p, m->ack_seq);
+    p[2] = m->fw_major;
+    p[3] = m->fw_minor;
+    p[4] = m->fw_patch;
+    put32(p + 5, m->device_id);
+    put16(p + 9, m->watchdog_ms);
+    put16(p + 11, m->telemetry_ms);
+    put16(p + 13, m->max_current_ma);
+    put32(p + 15, m->max_on_ms);
+    put16(p + 19, m->duty_ceiling_e4);
+    return IW_BOARD_INFO_SIZE;
+}
+
+size_t iw_pack_telemetry(const iw_telemetry *m, uint8_t *p)
+{
+    p[0] = m->flags;
+    p[1] = m->fault;
+    put16(p + 2, m->current_ma);
+    put16(p + 4, m->measured_ma);
+    put16(p + 6, (uint16_t)m->temp_cdeg);
+    put32(p + 8, m->uptime_ms);
+    put32(p + 12, m->on_ms);
+    put16(p + 16, m->rx_errors);
+    return IW_TELEMETRY_SIZE;
+}
+
+size_t iw_pack_fault(const iw_fault_msg *m, uint8_t *p)
+{
+    p[0] = m->fault;
+    put32(p + 1, m->uptime_ms);
+    return IW_FAULT_SIZE;
+}
+
+size_t iw_pack_ack(const iw_ack *m, uint8_t *p)
+{
+    put16(p, m->ack_seq);
+    p[2] = m->ack_type;
+    return IW_ACK_SIZE;
+}
+
+size_t iw_pack_nack(const iw_nack *m, uint8_t *p)
+{
+    put16(p, m->ack_seq);
+    p[2] = m->ack_type;
+    p[3] = m->reason;
+    return IW_NACK_SIZE;
+}
+
+int iw_unpack_set_drive(const iw_frame *f, iw_set_drive *m)
+{
+    if (f->len != IW_SET_DRIVE_SIZE)
+        return IW_BAD_LENGTH;
+    m->current_ma = get16(f->payload);
+    m->duty_e4 = get16(f->payload + 2);
+    m->period_ms = get32(f->payload + 4);
+    return IW_OK;
+}
+
+int iw_unpack_output(const iw_frame *f, iw_output *m)
+{
+    if (f->len != IW_OUTPUT_SIZE)
+        return IW_BAD_LENGTH;
+    m->on = f->payload[0];
+    return IW_OK;
+}
+
+int iw_unpack_board_info(const iw_frame *f, iw_board_info *m)
+{
+    const uint8_t *p = f->payload;
+    if (f->len != IW_BOARD_INFO_SIZE)
+        return IW_BAD_LENGTH;
+    m->ack_seq = get16(p);
+    m->fw_major = p[2];
+    m->fw_minor = p[3];
+    m->fw_patch = p[4];
+    m->device_id = get32(p + 5);
+    m->watchdog_ms = get16(p + 9);
+    m->telemetry_ms = get16(p + 11);
+    m->max_current_ma = get16(p + 13);
+    m->max_on_ms = get32(p + 15);
+    m->duty_ceiling_e4 = get16(p + 19);
+    return IW_OK;
+}
+
+int iw_unpack_telemetry(const iw_frame *f, iw_telemetry *m)
+{
+    const uint8_t *p = f->payload;
+    if (f->len != IW_TELEMETRY_SIZE)
+        return IW_BAD_LENGTH;
+    m->flags = p[0];
+    m->fault = p[1];
+    m->current_ma = get16(p + 2);
+    m->measured_ma = get16(p + 4);
+    m->temp_cdeg = (int16_t)get16(p + 6);
+    m->uptime_ms = get32(p + 8);
+    m->on_ms = get32(p + 12);
+    m->rx_errors = get16(p + 16);
+    return IW_OK;
+}
+
+int iw_unpack_fault(const iw_frame *f, iw_fault_msg *m)
+{
+    if (f->len != IW_FAULT_SIZE)
+        return IW_BAD_LENGTH;
+    m->fault = f->payload[0];
+    m->uptime_ms = get32(f->payload + 1);
+    return IW_OK;
+}
+
+int iw_unpack_ack(const iw_frame *f, iw_ack *m)
+{
+    if (f->len != IW_ACK_SIZE)
+        return IW_BAD_LENGTH;
+    m->ack_seq = get16(f->payload);
+    m->ack_type = f->payload[2];
+    return IW_OK;
+}
+
+int iw_unpack_nack(const iw_frame *f, iw_nack *m)
+{
+    if (f->len != IW_NACK_SIZE)
+        return IW_BAD_LENGTH;
+    m->ack_seq = get16(f->payload);
+    m->ack_type = f->payload[2];
+    m->reason = f->payload[3];
+    return IW_OK;
+}
+
+uint32_t iw_on_ms(const iw_set_drive *d)
+{
+    return (uint32_t)((uint64_t)d->period_ms * d->duty_e4 / IW_DUTY_SCALE);
+}

@@ -1,0 +1,107 @@
+/* The board protocol (docs/protocol.md): COBS framing, CRC-16/CCITT-FALSE, message layouts.
+ * Portable C99, no hardware calls, no allocation. All multi-byte fields are little-endian. */
+#ifndef IW_PROTOCOL_H
+#define IW_PROTOCOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define IW_VERSION 1u
+#define IW_HEADER_SIZE 4u              /* version u8, type u8, seq u16 */
+#define IW_CRC_SIZE 2u
+#define IW_MAX_FRAME 64u               /* decoded: header + payload + CRC */
+#define IW_MAX_WIRE (IW_MAX_FRAME + 1u) /* COBS-encoded, without the 0x00 delimiter */
+#define IW_NO_SEQ 0xFFFFu
+#define IW_NO_TYPE 0xFFu
+#define IW_DUTY_SCALE 10000u
+
+enum iw_type {
+    IW_HELLO = 1, IW_SET_DRIVE = 2, IW_OUTPUT = 3, IW_HEARTBEAT = 4, IW_TELEMETRY = 5,
+    IW_FAULT = 6, IW_CLEAR_FAULT = 7, IW_ACK = 8, IW_NACK = 9
+};
+
+enum iw_reason {
+    IW_OK = 0, IW_BAD_FRAME = 1, IW_BAD_CRC = 2, IW_BAD_VERSION = 3, IW_UNKNOWN_TYPE = 4,
+    IW_BAD_LENGTH = 5, IW_BAD_VALUE = 6, IW_FAULTED = 7, IW_NO_DRIVE = 8, IW_NO_HEARTBEAT = 9,
+    IW_OUTPUT_ON = 10, IW_OFF_TIME = 11
+};
+
+enum iw_fault { IW_FAULT_NONE = 0, IW_FAULT_WATCHDOG = 1, IW_FAULT_OVERCURRENT = 2,
+                IW_FAULT_OVERTEMP = 3, IW_FAULT_WATCHDOG_RESET = 4 };
+
+enum iw_flag { IW_FLAG_OUTPUT = 1, IW_FLAG_DRIVE_SET = 2, IW_FLAG_CURRENT_VALID = 4,
+               IW_FLAG_TEMP_VALID = 8, IW_FLAG_HEARTBEAT_OK = 16 };
+
+/* host -> board payloads (HELLO, HEARTBEAT and CLEAR_FAULT have none) */
+typedef struct { uint16_t current_ma, duty_e4; uint32_t period_ms; } iw_set_drive;
+typedef struct { uint8_t on; } iw_output;
+
+/* board -> host payloads */
+typedef struct {
+    uint16_t ack_seq;
+    uint8_t fw_major, fw_minor, fw_patch;
+    uint32_t device_id;
+    uint16_t watchdog_ms, telemetry_ms, max_current_ma;
+    uint32_t max_on_ms;
+    uint16_t duty_ceiling_e4;
+} iw_board_info;
+typedef struct {
+    uint8_t flags, fault;
+    uint16_t current_ma, measured_ma;
+    int16_t temp_cdeg;
+    uint32_t uptime_ms, on_ms;
+    uint16_t rx_errors;
+} iw_telemetry;
+typedef struct { uint8_t fault; uint32_t uptime_ms; } iw_fault_msg;
+typedef struct { uint16_t ack_seq; uint8_t ack_type; } iw_ack;
+typedef struct { uint16_t ack_seq; uint8_t ack_type, reason; } iw_nack;
+
+/* payload sizes */
+#define IW_SET_DRIVE_SIZE 8u
+#define IW_OUTPUT_SIZE 1u
+#define IW_BOARD_INFO_SIZE 21u
+#define IW_TELEMETRY_SIZE 18u
+#define IW_FAULT_SIZE 5u
+#define IW_ACK_SIZE 3u
+#define IW_NACK_SIZE 4u
+
+/* A decoded frame; payload points into the caller's buffer. */
+typedef struct {
+    uint8_t version, type;
+    uint16_t seq;
+    const uint8_t *payload;
+    size_t len;
+} iw_frame;
+
+uint16_t iw_crc16(const uint8_t *data, size_t n);
+/* out must hold n + n / 254 + 1 bytes; returns the encoded length (no 0x00 in it). */
+size_t iw_cobs_encode(const uint8_t *in, size_t n, uint8_t *out);
+/* returns the decoded length, or -1 if the input is not valid COBS or does not fit in cap. */
+int iw_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap);
+
+/* header + payload + CRC, COBS-encoded, then 0x00, into wire (IW_MAX_WIRE + 1 bytes);
+ * returns the wire length, 0 if the payload is too long. */
+size_t iw_frame_build(uint8_t type, uint16_t seq, const uint8_t *payload, size_t n, uint8_t *wire);
+/* checks length and CRC of a COBS-decoded frame: IW_OK, IW_BAD_FRAME or IW_BAD_CRC. */
+int iw_frame_parse(const uint8_t *raw, size_t n, iw_frame *f);
+
+/* payload packers (return the size written) and unpackers (IW_OK or IW_BAD_LENGTH) */
+size_t iw_pack_set_drive(const iw_set_drive *m, uint8_t *p);
+size_t iw_pack_output(const iw_output *m, uint8_t *p);
+size_t iw_pack_board_info(const iw_board_info *m, uint8_t *p);
+size_t iw_pack_telemetry(const iw_telemetry *m, uint8_t *p);
+size_t iw_pack_fault(const iw_fault_msg *m, uint8_t *p);
+size_t iw_pack_ack(const iw_ack *m, uint8_t *p);
+size_t iw_pack_nack(const iw_nack *m, uint8_t *p);
+int iw_unpack_set_drive(const iw_frame *f, iw_set_drive *m);
+int iw_unpack_output(const iw_frame *f, iw_output *m);
+int iw_unpack_board_info(const iw_frame *f, iw_board_info *m);
+int iw_unpack_telemetry(const iw_frame *f, iw_telemetry *m);
+int iw_unpack_fault(const iw_frame *f, iw_fault_msg *m);
+int iw_unpack_ack(const iw_frame *f, iw_ack *m);
+int iw_unpack_nack(const iw_frame *f, iw_nack *m);
+
+/* on-time of one pulse (ms) of a drive */
+uint32_t iw_on_ms(const iw_set_drive *d);
+
+#endif

@@ -1,0 +1,131 @@
+/* NUCLEO-F411RE firmware: the portable core (core/) on a thin register-level layer.
+ *
+ * USART2 (PA2/PA3) reaches the host through the ST-LINK's USB virtual COM port at 115200 8N1;
+ * bytes are received by interrupt into a ring buffer and sent from the main loop. SysTick
+ * counts milliseconds. The independent watchdog resets the MCU if the main loop stalls for
+ * 100 ms; the relay pin is low from reset (plus an external pull-down), and a reset by the
+ * watchdog starts the board with a latched WATCHDOG_RESET fault. */
+#include "board_io.h"
+#include "iw_board.h"
+#include "stm32f411.h"
+
+#define RELAY_PIN 8u
+#define BAUD 115200u
+#define IWDG_PRESCALER_32 3u /* LSI ~32 kHz / 32 = ~1 kHz */
+#define IWDG_RELOAD_MS 100u
+#define RING 512u
+
+typedef struct {
+    uint8_t data[RING];
+    volatile uint32_t head, tail; /* head written by the producer, tail by the consumer */
+} ring;
+
+static ring rx_ring, tx_ring;
+static volatile uint32_t ticks_ms;
+static iw_board board;
+
+static bool ring_put(ring *r, uint8_t byte)
+{
+    uint32_t next = (r->head + 1u) % RING;
+    if (next == r->tail)
+        return false;
+    r->data[r->head] = byte;
+    r->head = next;
+    return true;
+}
+
+static bool ring_get(ring *r, uint8_t *byte)
+{
+    if (r->tail == r->head)
+        return false;
+    *byte = r->data[r->tail];
+    r->tail = (r->tail + 1u) % RING;
+    return true;
+}
+
+void relay_init_off(void)
+{
+    RCC_AHB1ENR |= RCC_AHB1ENR_GPIOAEN;
+    GPIOA_BSRR = 1u << (RELAY_PIN + 16u);                                  /* low first */
+    GPIOA_PUPDR = (GPIOA_PUPDR & ~(3u << (2u * RELAY_PIN))) | (2u << (2u * RELAY_PIN)); /* pull-down */
+    GPIOA_MODER = (GPIOA_MODER & ~(3u << (2u * RELAY_PIN))) | (1u << (2u * RELAY_PIN)); /* output */
+}
+
+void relay_set(bool on)
+{
+    GPIOA_BSRR = on ? 1u << RELAY_PIN : 1u << (RELAY_PIN + 16u);
+}
+
+void SysTick_Handler(void)
+{
+    ticks_ms++;
+}
+
+void USART2_IRQHandler(void)
+{
+    uint32_t sr = USART2_SR;
+    if (sr & (USART_SR_RXNE | USART_SR_ORE)) /* reading DR clears both; a lost byte fails the CRC */
+        (void)ring_put(&rx_ring, (uint8_t)USART2_DR);
+}
+
+static void uart_init(void)
+{
+    RCC_APB1ENR |= RCC_APB1ENR_USART2EN;
+    GPIOA_MODER = (GPIOA_MODER & ~(0xFu << 4)) | (0xAu << 4); /* PA2, PA3 alternate function */
+    GPIOA_AFRL = (GPIOA_AFRL & ~(0xFFu << 8)) | (0x77u << 8); /* AF7 = USART2 */
+    USART2_BRR = (HSI_HZ + BAUD / 2u) / BAUD;
+    USART2_CR1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
+    NVIC_ISER(USART2_IRQN / 32u) = 1u << (USART2_IRQN % 32u);
+}
+
+/* the core's tx callback: queue the frame; a frame that does not fit is dropped whole */
+static void uart_queue(void *ctx, const uint8_t *data, size_t n)
+{
+    (void)ctx;
+    uint32_t free_bytes = (tx_ring.tail + RING - tx_ring.head - 1u) % RING;
+    if (n > free_bytes)
+        return;
+    for (size_t i = 0; i < n; i++)
+        (void)ring_put(&tx_ring, data[i]);
+}
+
+static void uart_drain(void)
+{
+    uint8_t byte;
+    while ((USART2_SR & USART_SR_TXE) && ring_get(&tx_ring, &byte))
+        USART2_DR = byte;
+}
+
+static uint32_t device_id(void)
+{
+    return UID_WORD(0) ^ UID_WORD(1) ^ UID_WORD(2);
+}
+
+int main(void)
+{
+    bool watchdog_reset = (RCC_CSR & RCC_CSR_IWDGRSTF) != 0;
+    RCC_CSR |= RCC_CSR_RMVF;
+    IWDG_KR = 0x5555u;
+    IWDG_PR = IWDG_PRESCALER_32;
+    IWDG_RLR = IWDG_RELOAD_MS;
+    IWDG_KR = 0xCCCCu;
+    SYST_RVR = HSI_HZ / 1000u - 1u;
+    SYST_CVR = 0;
+    SYST_CSR = 7u; /* processor clock, interrupt, enable */
+    uart_init();
+    iw_board_init(&board, device_id(), ticks_ms, watchdog_reset ? IW_FAULT_WATCHDOG_RESET : IW_FAULT_NONE,
+                  uart_queue, 0);
+    for (;;) {
+        uint32_t now = ticks_ms;
+        uint8_t byte;
+        while (ring_get(&rx_ring, &byte)) {
+            iw_board_rx(&board, byte, now);
+            relay_set(iw_board_output(&board));
+        }
+        /* no sensors fitted: pass ADC readings of a current shunt / thermocouple amplifier here */
+        iw_board_tick(&board, now, IW_NO_CURRENT, IW_NO_TEMP);
+        relay_set(iw_board_output(&board));
+        uart_drain();
+        IWDG_KR = 0xAAAAu;
+    }
+}

@@ -1,0 +1,351 @@
+/* Host unit test of the portable core against firmware/test_vectors.txt (the same file
+ * tests/test_bridge_vectors.py runs through the Python side). Usage: test_core VECTORS */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "iw_board.h"
+#include "iw_limits.h"
+#include "iw_protocol.h"
+
+#define MAX_KV 16
+#define MAX_TX 4096
+
+typedef struct { char name[32]; long long value; } kv;
+
+static int failures, checks, line_no;
+static char scenario[64];
+
+#define CHECK(cond, ...) do { checks++; if (!(cond)) { failures++; \
+    fprintf(stderr, "line %d%s%s: ", line_no, scenario[0] ? " in " : "", scenario); \
+    fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
+
+static const struct { const char *name; int value; } symbols[] = {
+    {"HELLO", IW_HELLO}, {"SET_DRIVE", IW_SET_DRIVE}, {"OUTPUT", IW_OUTPUT}, {"HEARTBEAT", IW_HEARTBEAT},
+    {"TELEMETRY", IW_TELEMETRY}, {"FAULT", IW_FAULT}, {"CLEAR_FAULT", IW_CLEAR_FAULT}, {"ACK", IW_ACK},
+    {"NACK", IW_NACK}, {"BAD_FRAME", IW_BAD_FRAME}, {"BAD_CRC", IW_BAD_CRC}, {"BAD_VERSION", IW_BAD_VERSION},
+    {"UNKNOWN_TYPE", IW_UNKNOWN_TYPE}, {"BAD_LENGTH", IW_BAD_LENGTH}, {"BAD_VALUE", IW_BAD_VALUE},
+    {"FAULTED", IW_FAULTED}, {"NO_DRIVE", IW_NO_DRIVE}, {"NO_HEARTBEAT", IW_NO_HEARTBEAT},
+    {"OUTPUT_ON", IW_OUTPUT_ON}, {"OFF_TIME", IW_OFF_TIME}, {"NONE", IW_FAULT_NONE},
+    {"WATCHDOG", IW_FAULT_WATCHDOG}, {"OVERCURRENT", IW_FAULT_OVERCURRENT}, {"OVERTEMP", IW_FAULT_OVERTEMP},
+    {"WATCHDOG_RESET", IW_FAULT_WATCHDOG_RESET},
+};
+
+static long long value_of(const char *s)
+{
+    char *end;
+    long long v = strtoll(s, &end, 0);
+    if (*end == '\0' && end != s)
+        return v;
+    for (size_t i = 0; i < sizeof symbols / sizeof symbols[0]; i++)
+        if (strcmp(symbols[i].name, s) == 0)
+            return symbols[i].value;
+    CHECK(0, "unknown symbol %s", s);
+    return -1;
+}
+
+static char raw_hex[512]; /* the raw=HEX token of the last parse_kv */
+
+/* key=value tokens from strtok's remaining input (raw=HEX goes to raw_hex) */
+static int parse_kv(kv *out)
+{
+    int n = 0;
+    char *tok;
+    raw_hex[0] = '\0';
+    while ((tok = strtok(NULL, " \t\r\n")) != NULL && n < MAX_KV) {
+        char *eq = strchr(tok, '=');
+        if (!eq) {
+            CHECK(0, "expected key=value, got %s", tok);
+            continue;
+        }
+        *eq = '\0';
+        if (strcmp(tok, "raw") == 0) {
+            snprintf(raw_hex, sizeof raw_hex, "%s", eq + 1);
+            continue;
+        }
+        snprintf(out[n].name, sizeof out[n].name, "%s", tok);
+        out[n++].value = value_of(eq + 1);
+    }
+    return n;
+}
+
+static long long get(const kv *in, int n, const char *name, long long fallback)
+{
+    for (int i = 0; i < n; i++)
+        if (strcmp(in[i].name, name) == 0)
+            return in[i].value;
+    return fallback;
+}
+
+static size_t unhex(const char *s, uint8_t *out, size_t cap)
+{
+    size_t n = 0;
+    if (strcmp(s, "-") == 0)
+        return 0;
+    while (s[0] && s[1] && n < cap) {
+        unsigned v;
+        sscanf(s, "%2x", &v);
+        out[n++] = (uint8_t)v;
+        s += 2;
+    }
+    return n;
+}
+
+#define ADD(key, expr) do { snprintf(out[n].name, sizeof out[n].name, "%s", key); out[n++].value = (expr); } while (0)
+
+/* the fields of a parsed frame, by name; -1 if the payload does not unpack */
+static int fields_of(int to_board, const iw_frame *f, kv *out)
+{
+    int n = 0;
+    ADD("seq", f->seq);
+    if (to_board && f->type == IW_SET_DRIVE) {
+        iw_set_drive m;
+        if (iw_unpack_set_drive(f, &m)) return -1;
+        ADD("current_ma", m.current_ma); ADD("duty_e4", m.duty_e4); ADD("period_ms", m.period_ms);
+    } else if (to_board && f->type == IW_OUTPUT) {
+        iw_output m;
+        if (iw_unpack_output(f, &m)) return -1;
+        ADD("on", m.on);
+    } else if (to_board) {
+        if (f->len != 0) return -1;
+    } else if (f->type == IW_HELLO) {
+        iw_board_info m;
+        if (iw_unpack_board_info(f, &m)) return -1;
+        ADD("ack_seq", m.ack_seq); ADD("fw_major", m.fw_major); ADD("fw_minor", m.fw_minor);
+        ADD("fw_patch", m.fw_patch); ADD("device_id", m.device_id); ADD("watchdog_ms", m.watchdog_ms);
+        ADD("telemetry_ms", m.telemetry_ms); ADD("max_current_ma", m.max_current_ma);
+        ADD("max_on_ms", m.max_on_ms); ADD("duty_ceiling_e4", m.duty_ceiling_e4);
+    } else if (f->type == IW_TELEMETRY) {
+        iw_telemetry m;
+        if (iw_unpack_telemetry(f, &m)) return -1;
+        ADD("flags", m.flags); ADD("fault", m.fault); ADD("current_ma", m.current_ma);
+        ADD("measured_ma", m.measured_ma); ADD("temp_cdeg", m.temp_cdeg); ADD("uptime_ms", m.uptime_ms);
+        ADD("on_ms", m.on_ms); ADD("rx_errors", m.rx_errors);
+    } else if (f->type == IW_FAULT) {
+        iw_fault_msg m;
+        if (iw_unpack_fault(f, &m)) return -1;
+        ADD("fault", m.fault); ADD("uptime_ms", m.uptime_ms);
+    } else if (f->type == IW_ACK) {
+        iw_ack m;
+        if (iw_unpack_ack(f, &m)) return -1;
+        ADD("ack_seq", m.ack_seq); ADD("ack_type", m.ack_type);
+    } else if (f->type == IW_NACK) {
+        iw_nack m;
+        if (iw_unpack_nack(f, &m)) return -1;
+        ADD("ack_seq", m.ack_seq); ADD("ack_type", m.ack_type); ADD("reason", m.reason);
+    } else {
+        return -1;
+    }
+    return n;
+}
+
+#define G(name) get(in, n, name, 0)
+
+/* a payload from named fields, packed by the core */
+static size_t payload_from(int to_board, int type, const kv *in, int n, uint8_t *p)
+{
+    if (to_board && type == IW_SET_DRIVE) {
+        iw_set_drive m = {(uint16_t)G("current_ma"), (uint16_t)G("duty_e4"), (uint32_t)G("period_ms")};
+        return iw_pack_set_drive(&m, p);
+    }
+    if (to_board && type == IW_OUTPUT) {
+        iw_output m = {(uint8_t)G("on")};
+        return iw_pack_output(&m, p);
+    }
+    if (to_board)
+        return 0;
+    if (type == IW_HELLO) {
+        iw_board_info m = {(uint16_t)G("ack_seq"), (uint8_t)G("fw_major"), (uint8_t)G("fw_minor"),
+                           (uint8_t)G("fw_patch"), (uint32_t)G("device_id"), (uint16_t)G("watchdog_ms"),
+                           (uint16_t)G("telemetry_ms"), (uint16_t)G("max_current_ma"),
+                           (uint32_t)G("max_on_ms"), (uint16_t)G("duty_ceiling_e4")};
+        return iw_pack_board_info(&m, p);
+    }
+    if (type == IW_TELEMETRY) {
+        iw_telemetry m = {(uint8_t)G("flags"), (uint8_t)G("fault"), (uint16_t)G("current_ma"),
+                          (uint16_t)G("measured_ma"), (int16_t)G("temp_cdeg"), (uint32_t)G("uptime_ms"),
+                          (uint32_t)G("on_ms"), (uint16_t)G("rx_errors")};
+        return iw_pack_telemetry(&m, p);
+    }
+    if (type == IW_FAULT) {
+        iw_fault_msg m = {(uint8_t)G("fault"), (uint32_t)G("uptime_ms")};
+        return iw_pack_fault(&m, p);
+    }
+    if (type == IW_ACK) {
+        iw_ack m = {(uint16_t)G("ack_seq"), (uint8_t)G("ack_type")};
+        return iw_pack_ack(&m, p);
+    }
+    iw_nack m = {(uint16_t)G("ack_seq"), (uint8_t)G("ack_type"), (uint8_t)G("reason")};
+    return iw_pack_nack(&m, p);
+}
+
+/* header + payload + CRC; version, pad (zero bytes after the payload), crc_xor and truncate
+ * (bytes cut off the end) build bad frames */
+static size_t raw_frame(int to_board, int type, const kv *in, int n, uint8_t *raw)
+{
+    uint8_t payload[IW_MAX_FRAME];
+    size_t len = payload_from(to_board, type, in, n, payload);
+    for (long long k = 0; k < G("pad"); k++)
+        payload[len++] = 0;
+    uint16_t seq = (uint16_t)G("seq");
+    raw[0] = (uint8_t)get(in, n, "version", IW_VERSION);
+    raw[1] = (uint8_t)type;
+    raw[2] = (uint8_t)seq;
+    raw[3] = (uint8_t)(seq >> 8);
+    memcpy(raw + 4, payload, len);
+    uint16_t crc = iw_crc16(raw, 4 + len) ^ (uint16_t)G("crc_xor");
+    raw[4 + len] = (uint8_t)crc;
+    raw[5 + len] = (uint8_t)(crc >> 8);
+    return 6 + len - (size_t)G("truncate");
+}
+
+static void check_fields(const kv *want, int nw, const kv *got, int ng)
+{
+    for (int i = 0; i < nw; i++) {
+        if (strcmp(want[i].name, "version") == 0 || strcmp(want[i].name, "crc_xor") == 0
+            || strcmp(want[i].name, "truncate") == 0 || strcmp(want[i].name, "pad") == 0)
+            continue;
+        long long g = get(got, ng, want[i].name, -999999);
+        CHECK(g == want[i].value, "%s: got %lld, want %lld", want[i].name, g, want[i].value);
+    }
+}
+
+static uint8_t tx_buf[MAX_TX];
+static size_t tx_len, tx_pos;
+
+static void capture(void *ctx, const uint8_t *data, size_t n)
+{
+    (void)ctx;
+    if (tx_len + n <= MAX_TX) {
+        memcpy(tx_buf + tx_len, data, n);
+        tx_len += n;
+    }
+}
+
+int main(int argc, char **argv)
+{
+    FILE *fp = fopen(argc > 1 ? argv[1] : "test_vectors.txt", "r");
+    char line[4096];
+    iw_board board;
+    if (!fp) {
+        perror("test_vectors");
+        return 2;
+    }
+    while (fgets(line, sizeof line, fp)) {
+        line_no++;
+        char *hash = strchr(line, '#');
+        if (hash) *hash = '\0';
+        char *cmd = strtok(line, " \t\r\n");
+        if (!cmd) continue;
+        kv in[MAX_KV];
+        uint8_t a[512], b[512], raw[IW_MAX_FRAME + 8];
+        if (strcmp(cmd, "limit") == 0) {
+            static const struct { const char *name; long long v; } lim[] = {
+                {"watchdog_ms", IW_WATCHDOG_MS}, {"telemetry_ms", IW_TELEMETRY_MS},
+                {"max_current_ma", IW_MAX_CURRENT_MA}, {"max_on_ms", IW_MAX_ON_MS},
+                {"duty_ceiling_e4", IW_DUTY_CEILING_E4}, {"off_tolerance_ms", IW_OFF_TOLERANCE_MS},
+                {"max_temp_cdeg", IW_MAX_TEMP_CDEG}, {"current_margin_ma", IW_CURRENT_MARGIN_MA},
+                {"fw_major", IW_FW_MAJOR}, {"fw_minor", IW_FW_MINOR}, {"fw_patch", IW_FW_PATCH},
+                {"version", IW_VERSION}, {"max_frame", IW_MAX_FRAME}};
+            char *name = strtok(NULL, " \t\r\n");
+            long long want = value_of(strtok(NULL, " \t\r\n"));
+            size_t i = 0;
+            while (i < sizeof lim / sizeof lim[0] && strcmp(lim[i].name, name) != 0) i++;
+            CHECK(i < sizeof lim / sizeof lim[0], "unknown limit %s", name);
+            if (i < sizeof lim / sizeof lim[0])
+                CHECK(lim[i].v == want, "limit %s: firmware %lld, vectors %lld", name, lim[i].v, want);
+        } else if (strcmp(cmd, "crc") == 0) {
+            size_t n = unhex(strtok(NULL, " \t\r\n"), a, sizeof a);
+            long long want = strtoll(strtok(NULL, " \t\r\n"), NULL, 16);
+            CHECK(iw_crc16(a, n) == want, "crc: got %04x, want %04llx", iw_crc16(a, n), want);
+        } else if (strcmp(cmd, "cobs") == 0) {
+            size_t n = unhex(strtok(NULL, " \t\r\n"), a, sizeof a);
+            size_t ne = unhex(strtok(NULL, " \t\r\n"), b, sizeof b);
+            uint8_t enc[600], dec[600];
+            size_t got = iw_cobs_encode(a, n, enc);
+            CHECK(got == ne && memcmp(enc, b, ne) == 0, "cobs encode of %zu bytes differs", n);
+            int back = iw_cobs_decode(b, ne, dec, sizeof dec);
+            CHECK(back == (int)n && memcmp(dec, a, n) == 0, "cobs decode of %zu bytes differs", ne);
+        } else if (strcmp(cmd, "cobs_bad") == 0) {
+            size_t n = unhex(strtok(NULL, " \t\r\n"), a, sizeof a);
+            CHECK(iw_cobs_decode(a, n, b, sizeof b) < 0, "cobs_bad decoded");
+        } else if (strcmp(cmd, "frame") == 0) {
+            int to_board = strcmp(strtok(NULL, " \t\r\n"), "to_board") == 0;
+            int type = (int)value_of(strtok(NULL, " \t\r\n"));
+            int n = parse_kv(in);
+            size_t nw = unhex(raw_hex, b, sizeof b);
+            size_t nr = raw_frame(to_board, type, in, n, raw);
+            CHECK(nr == nw && memcmp(raw, b, nw) == 0, "frame %s encoding differs", symbols[type - 1].name);
+            iw_frame f;
+            kv got[MAX_KV];
+            CHECK(iw_frame_parse(b, nw, &f) == IW_OK && f.type == type, "frame does not parse");
+            int ng = fields_of(to_board, &f, got);
+            CHECK(ng > 0, "frame does not unpack");
+            check_fields(in, n, got, ng);
+            uint8_t wire[IW_MAX_WIRE + 1], dec[IW_MAX_FRAME];
+            size_t nwire = iw_frame_build((uint8_t)type, f.seq, f.payload, f.len, wire);
+            CHECK(nwire > 0 && wire[nwire - 1] == 0 && iw_cobs_decode(wire, nwire - 1, dec, sizeof dec) == (int)nw,
+                  "frame wire round trip");
+        } else if (strcmp(cmd, "scenario") == 0) {
+            snprintf(scenario, sizeof scenario, "%s", strtok(NULL, " \t\r\n"));
+            tx_len = tx_pos = 0;
+        } else if (strcmp(cmd, "init") == 0) {
+            uint32_t now = (uint32_t)value_of(strtok(NULL, " \t\r\n"));
+            int n = parse_kv(in);
+            iw_board_init(&board, (uint32_t)get(in, n, "device_id", 0), now,
+                          (uint8_t)get(in, n, "reset_fault", 0), capture, NULL);
+        } else if (strcmp(cmd, "rx") == 0 || strcmp(cmd, "bytes") == 0) {
+            int is_rx = strcmp(cmd, "rx") == 0;
+            uint32_t now = (uint32_t)value_of(strtok(NULL, " \t\r\n"));
+            size_t nb;
+            if (is_rx) {
+                int type = (int)value_of(strtok(NULL, " \t\r\n"));
+                int n = parse_kv(in);
+                size_t nr = raw_frame(1, type, in, n, raw);
+                nb = iw_cobs_encode(raw, nr, a);
+                a[nb++] = 0;
+            } else {
+                nb = unhex(strtok(NULL, " \t\r\n"), a, sizeof a);
+            }
+            for (size_t i = 0; i < nb; i++)
+                iw_board_rx(&board, a[i], now);
+        } else if (strcmp(cmd, "tick") == 0) {
+            uint32_t now = (uint32_t)value_of(strtok(NULL, " \t\r\n"));
+            int n = parse_kv(in);
+            iw_board_tick(&board, now, (uint16_t)get(in, n, "measured_ma", IW_NO_CURRENT),
+                          (int16_t)get(in, n, "temp_cdeg", IW_NO_TEMP));
+        } else if (strcmp(cmd, "expect") == 0) {
+            int type = (int)value_of(strtok(NULL, " \t\r\n"));
+            int n = parse_kv(in);
+            size_t end = tx_pos;
+            while (end < tx_len && tx_buf[end] != 0) end++;
+            CHECK(end < tx_len, "expected %s, the board sent nothing more", symbols[type - 1].name);
+            if (end >= tx_len) continue;
+            int nr = iw_cobs_decode(tx_buf + tx_pos, end - tx_pos, raw, sizeof raw);
+            tx_pos = end + 1;
+            iw_frame f;
+            kv got[MAX_KV];
+            CHECK(nr > 0 && iw_frame_parse(raw, (size_t)nr, &f) == IW_OK, "board sent a bad frame");
+            if (nr <= 0) continue;
+            CHECK(f.type == type && f.version == IW_VERSION, "expected %s, got type %d", symbols[type - 1].name, f.type);
+            int ng = fields_of(0, &f, got);
+            CHECK(ng > 0, "board frame does not unpack");
+            check_fields(in, n, got, ng);
+        } else if (strcmp(cmd, "quiet") == 0) {
+            CHECK(tx_pos == tx_len, "the board sent %zu more bytes", tx_len - tx_pos);
+        } else if (strcmp(cmd, "state") == 0) {
+            int n = parse_kv(in);
+            CHECK(get(in, n, "output", board.output) == board.output, "output: got %d", board.output);
+            CHECK(get(in, n, "fault", board.fault) == board.fault, "fault: got %d", board.fault);
+            CHECK(get(in, n, "rx_errors", board.rx_errors) == board.rx_errors, "rx_errors: got %d", board.rx_errors);
+        } else if (strcmp(cmd, "end") == 0) {
+            CHECK(tx_pos == tx_len, "scenario ends with %zu unchecked bytes", tx_len - tx_pos);
+            scenario[0] = '\0';
+        } else {
+            CHECK(0, "unknown command %s", cmd);
+        }
+    }
+    fclose(fp);
+    printf("%d checks, %d failures\n", checks, failures);
+    return failures ? 1 : 0;
+}

@@ -1,0 +1,354 @@
+"""A software drive board: the firmware's state machine (firmware/core/iw_board.c) in Python.
+
+:class:`Board` is pure: bytes and times (ms) in, bytes out, a line-for-line port of the C core,
+and both run the scenarios of ``firmware/test_vectors.txt``. :class:`Emulator` serves a Board
+on a pseudo-terminal or a TCP port (``socket://``) from a background thread, ticking it every
+few milliseconds like the firmware's main loop, and optionally fakes a current sensor and a
+thermocouple with the lumped spring model.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import threading
+import time
+import tty
+from dataclasses import dataclass
+
+from inchworm_mj.bridge.protocol import (
+    MAX_WIRE, RX_ERRORS, Ack, BoardInfo, ClearFault, Deframer, Fault, FaultCode, Flag, FrameError,
+    Heartbeat, Hello, Message, Nack, Output, Reason, SetDrive, Telemetry, decode, encode,
+)
+from inchworm_mj.bridge.safety import ZERO_C_IN_K, SpringState
+from inchworm_mj.params import Params
+
+FIRMWARE_VERSION = (1, 0, 0)
+EMULATOR_DEVICE_ID = 0x454D5531  # "EMU1"
+TICK_S = 0.005  # main-loop period of the emulator
+U32 = 0xFFFFFFFF
+
+
+@dataclass(frozen=True)
+class BoardLimits:
+    """The firmware's built-in limits (firmware/core/iw_limits.h; both checked against the vectors)."""
+
+    watchdog_ms: int = 500
+    telemetry_ms: int = 200
+    max_current_ma: int = 5000
+    max_on_ms: int = 90000
+    duty_ceiling_e4: int = 5000
+    off_tolerance_ms: int = 50
+    max_temp_cdeg: int = 15000
+    current_margin_ma: int = 100
+
+
+def _elapsed(now_ms: int, then_ms: int) -> int:
+    """now - then on the board's wrapping 32-bit millisecond clock."""
+    return (now_ms - then_ms) & U32
+
+
+class Board:
+    """The board's protocol and safety state machine; frames it sends accumulate in :attr:`tx`."""
+
+    def __init__(self, device_id: int, now_ms: int, limits: BoardLimits = BoardLimits(),
+                 reset_fault: FaultCode = FaultCode.NONE) -> None:
+        self.limits, self.device_id = limits, device_id
+        self.tx = bytearray()
+        self.seq = 0
+        self.output = False
+        self.fault = FaultCode.NONE
+        self.drive: SetDrive | None = None
+        self.on_since = 0
+        self.off_since: int | None = None
+        self.last_heartbeat: int | None = None
+        self.last_telemetry = now_ms
+        self.rx_errors = 0
+        self.measured_ma: int | None = None
+        self.temp_cdeg: int | None = None
+        self._deframer = Deframer()
+        self._last: tuple[int, int, bytes] | None = None  # (seq, type, reply) of the last non-heartbeat command
+        if reset_fault:
+            self._latch(reset_fault, now_ms)
+
+    # -- inputs --------------------------------------------------------------------------
+    def receive(self, data: bytes, now_ms: int) -> None:
+        """Bytes from the host, at board time ``now_ms``."""
+        for item in self._deframer.feed(data):
+            self._frame(item, now_ms)
+
+    def tick(self, now_ms: int, measured_ma: int | None = None, temp_cdeg: int | None = None) -> None:
+        """Main-loop step: sensor readings (None: no sensor), watchdog, pulse end, telemetry."""
+        self.measured_ma, self.temp_cdeg = measured_ma, temp_cdeg
+        if measured_ma is not None and measured_ma > self._allowed_ma():
+            self._latch(FaultCode.OVERCURRENT, now_ms)
+        if temp_cdeg is not None and temp_cdeg >= self.limits.max_temp_cdeg:
+            self._latch(FaultCode.OVERTEMP, now_ms)
+        if self.output and not self._heartbeat_ok(now_ms):
+            self._latch(FaultCode.WATCHDOG, now_ms)
+        if self.output and _elapsed(now_ms, self.on_since) >= self.drive.on_ms:
+            self._switch_off(now_ms)
+        if _elapsed(now_ms, self.last_telemetry) >= self.limits.telemetry_ms:
+            self._send(self.telemetry(now_ms))
+            self.last_telemetry = now_ms
+
+    def telemetry(self, now_ms: int) -> Telemetry:
+        """The board's state as its TELEMETRY message."""
+        flags = (Flag.OUTPUT * self.output | Flag.DRIVE_SET * (self.drive is not None)
+                 | Flag.CURRENT_VALID * (self.measured_ma is not None)
+                 | Flag.TEMP_VALID * (self.temp_cdeg is not None) | Flag.HEARTBEAT_OK * self._heartbeat_ok(now_ms))
+        return Telemetry(flags, self.fault, self.drive.current_ma if self.drive else 0, self.measured_ma or 0,
+                         self.temp_cdeg or 0, now_ms & U32, _elapsed(now_ms, self.on_since) if self.output else 0,
+                         self.rx_errors)
+
+    # -- frames --------------------------------------------------------------------------
+    def _frame(self, item: bytes | FrameError, now_ms: int) -> None:
+        try:
+            if isinstance(item, FrameError):
+                raise item
+            seq, msg = decode(item, to_board=True)
+        except FrameError as exc:
+            if exc.reason in RX_ERRORS:
+                self.rx_errors = min(self.rx_errors + 1, 0xFFFF)
+            self._send(Nack(exc.seq, exc.msg_type, exc.reason))
+            return
+        if isinstance(msg, Heartbeat):  # never retransmitted, so not remembered
+            self._send(self._command(msg, seq, now_ms))
+        elif self._last is not None and self._last[:2] == (seq, msg.TYPE):  # a retransmission
+            self.tx += self._last[2]
+        else:
+            self._last = (seq, msg.TYPE, self._send(self._command(msg, seq, now_ms)))
+
+    def _command(self, msg: Message, seq: int, now_ms: int) -> Message:
+        lim = self.limits
+        if isinstance(msg, Hello):
+            return BoardInfo(seq, *FIRMWARE_VERSION, self.device_id, lim.watchdog_ms, lim.telemetry_ms,
+                             lim.max_current_ma, lim.max_on_ms, lim.duty_ceiling_e4)
+        reason = self._refusal(msg, now_ms)
+        if reason:
+            return Nack(seq, msg.TYPE, reason)
+        if isinstance(msg, Heartbeat):
+            self.last_heartbeat = now_ms
+        elif isinstance(msg, ClearFault):
+            self.fault = FaultCode.NONE
+        elif isinstance(msg, SetDrive):
+            self.drive = msg
+        elif isinstance(msg, Output) and msg.on and not self.output:
+            self.output, self.on_since = True, now_ms
+        elif isinstance(msg, Output) and not msg.on:
+            self._switch_off(now_ms)
+        return Ack(seq, msg.TYPE)
+
+    def _refusal(self, msg: Message, now_ms: int) -> Reason | None:
+        """Why a well-formed command must not be carried out, or None."""
+        lim = self.limits
+        if isinstance(msg, SetDrive):
+            if self.output:
+                return Reason.OUTPUT_ON
+            ok = (msg.period_ms > 0 and 0 < msg.duty_e4 <= lim.duty_ceiling_e4
+                  and msg.current_ma <= lim.max_current_ma and 0 < msg.on_ms <= lim.max_on_ms)
+            return None if ok else Reason.BAD_VALUE
+        if isinstance(msg, Output):
+            if msg.on not in (0, 1):
+                return Reason.BAD_VALUE
+            if not msg.on or self.output:
+                return None
+            if self.fault:
+                return Reason.FAULTED
+            if self.drive is None:
+                return Reason.NO_DRIVE
+            if not self._heartbeat_ok(now_ms):
+                return Reason.NO_HEARTBEAT
+            off_needed = self.drive.period_ms - self.drive.on_ms
+            if self.off_since is not None and _elapsed(now_ms, self.off_since) + lim.off_tolerance_ms < off_needed:
+                return Reason.OFF_TIME
+        return None
+
+    # -- state ---------------------------------------------------------------------------
+    def _heartbeat_ok(self, now_ms: int) -> bool:
+        return self.last_heartbeat is not None and _elapsed(now_ms, self.last_heartbeat) < self.limits.watchdog_ms
+
+    def _allowed_ma(self) -> int:
+        """Highest plausible measured current (mA): the commanded one plus 10 % when on, else none."""
+        margin = self.limits.current_margin_ma
+        if self.output:
+            return self.drive.current_ma + self.drive.current_ma // 10 + margin
+        return margin
+
+    def _switch_off(self, now_ms: int) -> None:
+        if self.output:
+            self.output, self.off_since = False, now_ms
+
+    def _latch(self, code: FaultCode, now_ms: int) -> None:
+        self._switch_off(now_ms)
+        if not self.fault:
+            self.fault = code
+            self._send(Fault(code, now_ms & U32))
+
+    def _send(self, msg: Message) -> bytes:
+        wire = encode(msg, self.seq)
+        self.seq = (self.seq + 1) & 0xFFFF
+        self.tx += wire
+        return wire
+
+
+class SpringSensor:
+    """A fake current sensor and thermocouple: the lumped spring model fed by the board's output.
+
+    ``time_scale`` runs the spring's physics that many times faster than the wall clock, to
+    match a mirror run with the same ``--time-scale``.
+    """
+
+    def __init__(self, params: Params, time_scale: float = 1.0) -> None:
+        self.state = SpringState(params.spring, params.thermal)
+        self.time_scale = time_scale
+
+    def read(self, board: Board, dt_s: float) -> tuple[int, int]:
+        """(measured mA, temperature in centi-degrees C) after ``dt_s`` of wall time."""
+        current_ma = board.drive.current_ma if board.output else 0
+        self.state.step(current_ma / 1000.0, dt_s * self.time_scale)
+        return current_ma, round((self.state.temp_k - ZERO_C_IN_K) * 100.0)
+
+
+class _PtyPort:
+    """The board end of a pseudo-terminal; hosts open :attr:`name`."""
+
+    def __init__(self) -> None:
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # the slave stays open here, so the pty outlives hosts coming and going
+        os.set_blocking(self._master, False)
+        self.name = os.ttyname(self._slave)
+
+    def read(self, timeout_s: float) -> bytes:
+        ready, _, _ = select.select([self._master], [], [], timeout_s)
+        try:
+            return os.read(self._master, MAX_WIRE * 8) if ready else b""
+        except (BlockingIOError, InterruptedError):
+            return b""
+
+    def write(self, data: bytes) -> None:
+        os.write(self._master, data)
+
+    def drop(self) -> None:
+        """A pty cannot be unplugged; hosts see silence instead when the emulator stops."""
+
+    def close(self) -> None:
+        os.close(self._master)
+        os.close(self._slave)
+
+
+class _TcpPort:
+    """A TCP server on 127.0.0.1 for one host at a time (a newer connection replaces the older)."""
+
+    def __init__(self, port: int) -> None:
+        self._server = socket.create_server(("127.0.0.1", port))
+        self._client: socket.socket | None = None
+        self._lock = threading.Lock()
+        self.name = f"socket://127.0.0.1:{self._server.getsockname()[1]}"
+
+    def read(self, timeout_s: float) -> bytes:
+        with self._lock:
+            client = self._client
+        ready, _, _ = select.select([self._server] + ([client] if client else []), [], [], timeout_s)
+        if self._server in ready:
+            new, _ = self._server.accept()
+            new.setblocking(False)
+            self.drop()
+            with self._lock:
+                self._client = new
+        if client is None or client not in ready:
+            return b""
+        try:
+            data = client.recv(MAX_WIRE * 8)
+        except (BlockingIOError, InterruptedError):
+            return b""
+        except OSError:
+            data = b""
+        if not data:  # the host closed the connection
+            self.drop()
+        return data
+
+    def write(self, data: bytes) -> None:
+        with self._lock:
+            if self._client is not None:
+                self._client.send(data)
+
+    def drop(self) -> None:
+        """Close the connection to the current host, as an unplugged cable would."""
+        with self._lock:
+            if self._client is not None:
+                self._client.close()
+                self._client = None
+
+    def close(self) -> None:
+        self.drop()
+        self._server.close()
+
+
+class Emulator:
+    """Serves a :class:`Board` on a pseudo-terminal (``tcp_port=None``) or on 127.0.0.1:tcp_port.
+
+    :attr:`port` is what a host opens (a device path, or ``socket://127.0.0.1:N``);
+    :attr:`transitions` lists (time.monotonic(), output) at every output change.
+    """
+
+    def __init__(self, tcp_port: int | None = None, device_id: int = EMULATOR_DEVICE_ID,
+                 sensor: SpringSensor | None = None) -> None:
+        self._t0 = time.monotonic()
+        self.board = Board(device_id, 0)
+        self.sensor = sensor
+        self.transitions: list[tuple[float, bool]] = []
+        self._io = _PtyPort() if tcp_port is None else _TcpPort(tcp_port)
+        self.port = self._io.name
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="board-emulator", daemon=True)
+
+    def start(self) -> "Emulator":
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop the loop and close the port."""
+        self._stop.set()
+        self._thread.join()
+        self._io.close()
+
+    def drop_link(self) -> None:
+        """Disconnect the host (TCP only), as an unplugged cable would."""
+        self._io.drop()
+
+    def __enter__(self) -> "Emulator":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _now_ms(self) -> int:
+        return int((time.monotonic() - self._t0) * 1000.0) & U32
+
+    def _run(self) -> None:
+        last = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                data = self._io.read(TICK_S)
+                if data:
+                    self.board.receive(data, self._now_ms())
+                now = time.monotonic()
+                sensed = self.sensor.read(self.board, now - last) if self.sensor else (None, None)
+                last = now
+                self.board.tick(self._now_ms(), *sensed)
+                self._record()
+                if self.board.tx:
+                    try:
+                        self._io.write(bytes(self.board.tx))
+                    except OSError:  # nobody listening, or the buffer is full: the bytes are lost
+                        pass
+                    self.board.tx.clear()
+        finally:  # like the firmware's watchdog reset: a crashed loop leaves the output off
+            self.board.output = False
+            self._record()
+
+    def _record(self) -> None:
+        if not self.transitions or self.transitions[-1][1] != self.board.output:
+            self.transitions.append((time.monotonic(), self.board.output))

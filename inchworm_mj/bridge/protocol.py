@@ -1,0 +1,327 @@
+"""The board protocol (docs/protocol.md): COBS framing, CRC-16/CCITT, message layouts. Pure.
+
+A frame is ``version u8, type u8, seq u16, payload, crc u16`` (little-endian), the CRC being
+CRC-16/CCITT-FALSE (``binascii.crc_hqx`` from 0xFFFF) over everything before it. The frame is
+COBS-encoded and ends with one 0x00. Field units are the wire units (mA, ms, duty x 1e4,
+centi-degrees C); :meth:`SetDrive.from_si` converts from SI.
+"""
+
+from __future__ import annotations
+
+import binascii
+import dataclasses
+import struct
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import ClassVar, Iterator
+
+VERSION = 1
+HEADER = struct.Struct("<BBH")
+CRC_SIZE = 2
+MAX_FRAME = 64  # decoded bytes: header + payload + CRC
+MAX_WIRE = MAX_FRAME + 1  # COBS adds one byte per started 254
+NO_SEQ = 0xFFFF  # ack_seq / ack_type of a NACK to a frame whose header could not be trusted
+NO_TYPE = 0xFF
+DUTY_SCALE = 10000  # duty_e4 = duty x 1e4
+
+
+class MsgType(IntEnum):
+    HELLO = 1
+    SET_DRIVE = 2
+    OUTPUT = 3
+    HEARTBEAT = 4
+    TELEMETRY = 5
+    FAULT = 6
+    CLEAR_FAULT = 7
+    ACK = 8
+    NACK = 9
+
+
+class Reason(IntEnum):
+    """Why a board refused a frame (NACK ``reason``)."""
+
+    BAD_FRAME = 1
+    BAD_CRC = 2
+    BAD_VERSION = 3
+    UNKNOWN_TYPE = 4
+    BAD_LENGTH = 5
+    BAD_VALUE = 6
+    FAULTED = 7
+    NO_DRIVE = 8
+    NO_HEARTBEAT = 9
+    OUTPUT_ON = 10
+    OFF_TIME = 11
+
+
+RX_ERRORS = (Reason.BAD_FRAME, Reason.BAD_CRC, Reason.BAD_VERSION, Reason.UNKNOWN_TYPE, Reason.BAD_LENGTH)
+
+
+class FaultCode(IntEnum):
+    """Latched faults (FAULT ``fault``, TELEMETRY ``fault``); 0 is no fault."""
+
+    NONE = 0
+    WATCHDOG = 1
+    OVERCURRENT = 2
+    OVERTEMP = 3
+    WATCHDOG_RESET = 4
+
+
+class Flag(IntEnum):
+    """Bits of TELEMETRY ``flags``."""
+
+    OUTPUT = 1
+    DRIVE_SET = 2
+    CURRENT_VALID = 4
+    TEMP_VALID = 8
+    HEARTBEAT_OK = 16
+
+
+class FrameError(ValueError):
+    """A frame that must not be acted on; ``reason`` is the NACK reason, seq/type when known."""
+
+    def __init__(self, reason: Reason, seq: int = NO_SEQ, msg_type: int = NO_TYPE, version: int | None = None):
+        super().__init__(f"{reason.name} (seq {seq}, type {msg_type})")
+        self.reason, self.seq, self.msg_type, self.version = reason, seq, msg_type, version
+
+
+@dataclass(frozen=True)
+class Message:
+    """Base of all messages: fields in wire order, packed with ``FORMAT`` (struct, little-endian)."""
+
+    TYPE: ClassVar[MsgType]
+    FORMAT: ClassVar[str] = ""
+    TO_BOARD: ClassVar[bool]
+
+    def payload(self) -> bytes:
+        return struct.pack("<" + self.FORMAT, *dataclasses.astuple(self))
+
+
+@dataclass(frozen=True)
+class Hello(Message):
+    """Host asks who the board is; the board answers with :class:`BoardInfo`."""
+
+    TYPE = MsgType.HELLO
+    TO_BOARD = True
+
+
+@dataclass(frozen=True)
+class BoardInfo(Message):
+    """The board's HELLO reply: firmware version, device id and its built-in limits."""
+
+    TYPE = MsgType.HELLO
+    FORMAT = "HBBBIHHHIH"
+    TO_BOARD = False
+    ack_seq: int
+    fw_major: int
+    fw_minor: int
+    fw_patch: int
+    device_id: int
+    watchdog_ms: int
+    telemetry_ms: int
+    max_current_ma: int
+    max_on_ms: int
+    duty_ceiling_e4: int
+
+
+@dataclass(frozen=True)
+class SetDrive(Message):
+    """Drive for the next pulses: current (mA), duty (x 1e4), period (ms)."""
+
+    TYPE = MsgType.SET_DRIVE
+    FORMAT = "HHI"
+    TO_BOARD = True
+    current_ma: int
+    duty_e4: int
+    period_ms: int
+
+    @classmethod
+    def from_si(cls, current_a: float, duty: float, period_s: float) -> "SetDrive":
+        """Round the current and period to the nearest mA / ms, the duty down to 1e-4."""
+        return cls(round(current_a * 1000.0), int(duty * DUTY_SCALE + 1e-9), round(period_s * 1000.0))
+
+    @property
+    def on_ms(self) -> int:
+        """On-time of one pulse (ms), as the board computes it."""
+        return self.period_ms * self.duty_e4 // DUTY_SCALE
+
+
+@dataclass(frozen=True)
+class Output(Message):
+    """Switch the output: on = 1 starts one pulse (the board ends it after its on-time), 0 = off."""
+
+    TYPE = MsgType.OUTPUT
+    FORMAT = "B"
+    TO_BOARD = True
+    on: int
+
+
+@dataclass(frozen=True)
+class Heartbeat(Message):
+    """The host is alive; without one for ``watchdog_ms`` the board turns its output off."""
+
+    TYPE = MsgType.HEARTBEAT
+    TO_BOARD = True
+
+
+@dataclass(frozen=True)
+class ClearFault(Message):
+    """Clear the latched fault (the output stays off)."""
+
+    TYPE = MsgType.CLEAR_FAULT
+    TO_BOARD = True
+
+
+@dataclass(frozen=True)
+class Telemetry(Message):
+    """Periodic board state; measured_ma / temp_cdeg are meaningful only when their flag is set."""
+
+    TYPE = MsgType.TELEMETRY
+    FORMAT = "BBHHhIIH"
+    TO_BOARD = False
+    flags: int
+    fault: int
+    current_ma: int
+    measured_ma: int
+    temp_cdeg: int
+    uptime_ms: int
+    on_ms: int
+    rx_errors: int
+
+    def has(self, flag: Flag) -> bool:
+        return bool(self.flags & flag)
+
+
+@dataclass(frozen=True)
+class Fault(Message):
+    """A fault has latched: the output is off until CLEAR_FAULT."""
+
+    TYPE = MsgType.FAULT
+    FORMAT = "BI"
+    TO_BOARD = False
+    fault: int
+    uptime_ms: int
+
+
+@dataclass(frozen=True)
+class Ack(Message):
+    """The command with sequence number ``ack_seq`` was carried out."""
+
+    TYPE = MsgType.ACK
+    FORMAT = "HB"
+    TO_BOARD = False
+    ack_seq: int
+    ack_type: int
+
+
+@dataclass(frozen=True)
+class Nack(Message):
+    """The frame ``ack_seq`` was refused and not acted on, for ``reason``."""
+
+    TYPE = MsgType.NACK
+    FORMAT = "HBB"
+    TO_BOARD = False
+    ack_seq: int
+    ack_type: int
+    reason: int
+
+
+MESSAGES: dict[tuple[bool, int], type[Message]] = {
+    (cls.TO_BOARD, int(cls.TYPE)): cls
+    for cls in (Hello, BoardInfo, SetDrive, Output, Heartbeat, ClearFault, Telemetry, Fault, Ack, Nack)
+}
+
+
+def crc16(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE: polynomial 0x1021, initial 0xFFFF, no reflection."""
+    return binascii.crc_hqx(data, 0xFFFF)
+
+
+def cobs_encode(data: bytes) -> bytes:
+    """Consistent Overhead Byte Stuffing: the result has no 0x00 (delimiter not included)."""
+    out = bytearray()
+    segments = data.split(b"\x00")
+    for n, seg in enumerate(segments):
+        while len(seg) >= 254:
+            out += b"\xff" + seg[:254]
+            seg = seg[254:]
+            if not seg and n == len(segments) - 1:
+                return bytes(out)
+        out += bytes([len(seg) + 1]) + seg
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes:
+    """Inverse of :func:`cobs_encode`; raises FrameError(BAD_FRAME) on a malformed input."""
+    out = bytearray()
+    i = 0
+    if not data:
+        raise FrameError(Reason.BAD_FRAME)
+    while i < len(data):
+        code = data[i]
+        block = data[i + 1:i + code]
+        if code == 0 or len(block) != code - 1 or 0 in block:
+            raise FrameError(Reason.BAD_FRAME)
+        out += block
+        i += code
+        if code < 0xFF and i < len(data):
+            out.append(0)
+    return bytes(out)
+
+
+def encode(msg: Message, seq: int) -> bytes:
+    """One message as wire bytes: COBS(header + payload + CRC) + 0x00."""
+    raw = raw_frame(msg.TYPE, seq, msg.payload())
+    return cobs_encode(raw) + b"\x00"
+
+
+def raw_frame(msg_type: int, seq: int, payload: bytes, version: int = VERSION) -> bytes:
+    """Header + payload + CRC, before COBS (``version`` other than ours only for tests)."""
+    body = HEADER.pack(version, msg_type, seq) + payload
+    return body + struct.pack("<H", crc16(body))
+
+
+def decode(raw: bytes, to_board: bool) -> tuple[int, Message]:
+    """(seq, message) of one COBS-decoded frame, or FrameError naming why it must be refused."""
+    if not HEADER.size + CRC_SIZE <= len(raw) <= MAX_FRAME:
+        raise FrameError(Reason.BAD_FRAME)
+    body, (crc,) = raw[:-CRC_SIZE], struct.unpack("<H", raw[-CRC_SIZE:])
+    if crc16(body) != crc:
+        raise FrameError(Reason.BAD_CRC)
+    version, msg_type, seq = HEADER.unpack_from(body)
+    if version != VERSION:
+        raise FrameError(Reason.BAD_VERSION, seq, msg_type, version)
+    cls = MESSAGES.get((to_board, msg_type))
+    if cls is None:
+        raise FrameError(Reason.UNKNOWN_TYPE, seq, msg_type)
+    payload = body[HEADER.size:]
+    if len(payload) != struct.calcsize("<" + cls.FORMAT):
+        raise FrameError(Reason.BAD_LENGTH, seq, msg_type)
+    return seq, cls(*struct.unpack("<" + cls.FORMAT, payload))
+
+
+class Deframer:
+    """Splits a byte stream at 0x00 delimiters into COBS-decoded frames (or FrameError)."""
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self._overflow = False
+
+    def feed(self, data: bytes) -> Iterator[bytes | FrameError]:
+        """Raw frames completed by ``data``; an empty frame (two delimiters) is skipped."""
+        for b in data:
+            if b:
+                if len(self._buf) < MAX_WIRE:
+                    self._buf.append(b)
+                else:
+                    self._overflow = True
+                continue
+            chunk, overflow = bytes(self._buf), self._overflow
+            self._buf.clear()
+            self._overflow = False
+            if overflow:
+                yield FrameError(Reason.BAD_FRAME)
+            elif chunk:
+                try:
+                    yield cobs_decode(chunk)
+                except FrameError as exc:
+                    yield exc

@@ -1,0 +1,1 @@
+"""Closed-loop control of the crawler: PID law, tuning procedure, metrics, and the loop glue."""

@@ -1,0 +1,103 @@
+"""MuJoCo-side glue of the displacement loop: a held-current drive, the sampled controller, and
+:func:`track`, which steps a :class:`~inchworm_mj.sim.Simulation` one control period at a time.
+
+The controller measures the crawl displacement of the centre of mass from its position when
+the drive starts (t = 0), as the paper's displacement loop does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from inchworm_mj.control.pid import PidGains, PidState, pid_update, stroke_guard, time_proportioned
+from inchworm_mj.control.settings import PidSettings
+from inchworm_mj.params import Params
+from inchworm_mj.sim import Simulation
+
+
+class HeldCurrent:
+    """A drive whose current (A) is set between Simulation calls and held (zero-order hold)."""
+
+    def __init__(self) -> None:
+        self.current_a = 0.0
+
+    def current(self, t_s: float) -> float:
+        return self.current_a
+
+
+class DisplacementController:
+    """PID on the crawl displacement with the stroke guard and the actuator mode of ``settings``.
+
+    Call :meth:`current` once per ``settings.control_period_s`` with the latest measurements.
+    """
+
+    def __init__(self, gains: PidGains, settings: PidSettings, max_current_a: float, max_temp_k: float) -> None:
+        self.gains, self.settings = gains, settings
+        self.max_current_a, self.max_temp_k = max_current_a, max_temp_k
+        self.state = PidState()
+        self.cooling = False
+
+    def current(self, t_s: float, reference_m: float, displacement_m: float, martensite_frac: float,
+                temp_k: float) -> float:
+        """Heater current (A) for the next control period."""
+        s = self.settings
+        self.cooling = stroke_guard(self.cooling, reference_m - displacement_m, martensite_frac, temp_k,
+                                    self.max_temp_k, s.stroke_spent_frac, s.reextended_frac)
+        limit = 0.0 if self.cooling else self.max_current_a
+        u, self.state = pid_update(self.gains, self.state, reference_m, displacement_m, s.control_period_s,
+                                   limit, s.derivative_filter)
+        if s.mode == "on_off":
+            return time_proportioned(u, self.max_current_a, t_s, s.pwm_window_s)
+        return u
+
+
+@dataclass(frozen=True)
+class Response:
+    """A sampled response in SI units: time (s), reference and displacement (m), current (A),
+    SMA temperature (K), martensite fraction."""
+
+    t_s: np.ndarray
+    reference_m: np.ndarray
+    displacement_m: np.ndarray
+    current_a: np.ndarray
+    sma_temp_k: np.ndarray
+    martensite_frac: np.ndarray
+
+
+def track(params: Params, reference: Callable[[float], float], horizon_s: float, control_period_s: float,
+          controller: DisplacementController | None = None,
+          progress: Callable[[float, float], None] | None = None) -> Response:
+    """Run ``horizon_s`` of drive time and sample it at ``params.run.record_hz``.
+
+    With a controller, the loop is closed on the displacement; without one, the plant's
+    open-loop step: ``params.run.current_a`` switched on at t = 0 and held.
+    """
+    drive = HeldCurrent()
+    rows: list[tuple[float, ...]] = []
+    steps = int(math.ceil(horizon_s / control_period_s - 1e-9))
+    every = max(1, int(round(1.0 / (params.run.record_hz * control_period_s))))
+    with Simulation(params, drive) as sim:
+        x0 = sim.com_x_m
+
+        def sample() -> None:
+            rows.append((sim.time_s, reference(sim.time_s), sim.com_x_m - x0, sim.current_a, sim.sma_temp_k,
+                         sim.martensite_frac))
+
+        sample()
+        drive.current_a = params.run.current_a
+        for k in range(steps):
+            t = k * control_period_s
+            if controller is not None:
+                drive.current_a = controller.current(t, reference(t), sim.com_x_m - x0, sim.martensite_frac,
+                                                     sim.sma_temp_k)
+            sim.advance_to((k + 1) * control_period_s)
+            if (k + 1) % every == 0:
+                sample()
+                if progress is not None:
+                    progress(sim.time_s, horizon_s)
+    cols = np.array(rows).T
+    return Response(*cols)

@@ -1,0 +1,1 @@
+"""Example data: a foot trace made by the simulator with known friction (see docs/friction.md)."""

@@ -1,0 +1,99 @@
+"""``compare-assembly``: one heating pulse with the spring in air (external) and inside silicone (embedded).
+
+The paper chose the external assembly because the embedded one cools slowly (section 2); the
+external drive cycle was about 3 min. Each assembly runs the full MuJoCo robot through one
+pulse (``--current`` for duty x period seconds, default 4 A for 60 s) and on until the spring
+is back to martensite (xi >= 0.95) or ``--max-s`` has passed. Writes DIR/assembly.csv and
+DIR/assembly.png (wire temperature and martensite fraction against time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+import numpy as np
+
+from inchworm_mj import outputs
+from inchworm_mj.drive import SquareWave
+from inchworm_mj.params import ASSEMBLIES, ZERO_C_IN_K, ConfigError, Params
+from inchworm_mj.progress import Progress
+from inchworm_mj.sim import Simulation
+from inchworm_mj.sma.cycle import RECOVERED_MARTENSITE, sma_cycle_s
+
+COLUMNS = ("assembly", "current_a", "heat_s", "sma_cycle_s", "peak_temp_c")
+SAMPLE_S = 0.5  # recording interval
+
+
+def pulse_run(params: Params, heat_s: float, max_s: float,
+              progress: Progress | None = None) -> dict[str, np.ndarray]:
+    """Arrays t_s, current_a, temp_k, xi of one pulse, stopped once the spring is back to martensite."""
+    drive = SquareWave(params.run.current_a, heat_s / max_s, max_s)
+    rows = []
+    with Simulation(params, drive) as sim:
+        t = 0.0
+        while True:
+            rows.append((sim.time_s, sim.current_a, sim.sma_temp_k, sim.martensite_frac))
+            if (t > heat_s and sim.martensite_frac >= RECOVERED_MARTENSITE) or t >= max_s:
+                break
+            t += SAMPLE_S
+            sim.advance_to(t)
+            if progress:
+                progress(t, max_s)
+    a = np.array(rows)
+    return {"t_s": a[:, 0], "current_a": a[:, 1], "temp_k": a[:, 2], "xi": a[:, 3]}
+
+
+def plot(runs: dict[str, dict[str, np.ndarray]], heat_s: float, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for name, r in runs.items():
+        ax1.plot(r["t_s"], r["temp_k"] - ZERO_C_IN_K, label=name)
+        ax2.plot(r["t_s"], r["xi"], label=name)
+    for ax in (ax1, ax2):
+        ax.axvspan(0, heat_s, color="tab:red", alpha=0.08, lw=0)
+        ax.grid(alpha=0.3)
+    ax2.axhline(RECOVERED_MARTENSITE, color="k", lw=0.6, ls=":")
+    ax1.set_ylabel("wire temperature (C)")
+    ax2.set_ylabel("martensite fraction")
+    ax2.set_xlabel("time from switch-on (s)  (shaded: current on)")
+    ax1.legend()
+    outputs.save_figure(fig, path)
+    plt.close(fig)
+
+
+def run_compare_assembly(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    base = params_from_args(args)
+    heat_s = base.run.duty * base.run.period_s
+    if not args.max_s > heat_s:
+        raise ConfigError(f"--max-s: got {args.max_s!r}; allowed: more than the heating time {heat_s:g} s")
+    runs, rows = {}, []
+    for name in ASSEMBLIES:
+        p = dataclasses.replace(base, thermal=dataclasses.replace(base.thermal, assembly=name))
+        r = pulse_run(p, heat_s, args.max_s, Progress(f"compare-assembly {name}", not args.quiet))
+        runs[name] = r
+        rows.append([name, base.run.current_a, heat_s, sma_cycle_s(r["t_s"], r["current_a"], r["xi"]),
+                     float(r["temp_k"].max() - ZERO_C_IN_K)])
+    outputs.write_csv(args.out / "assembly.csv", COLUMNS, [[v if v is not None else "" for v in row] for row in rows])
+    plot(runs, heat_s, args.out / "assembly.png")
+    print(f"{base.run.current_a:g} A for {heat_s:g} s:")
+    print(f"{'assembly':<10} {'cycle s':>8} {'peak C':>7}")
+    for name, _, _, cycle, peak in rows:
+        shown = f"{cycle:8.1f}" if cycle is not None else f"> {args.max_s:g}".rjust(8)
+        print(f"{name:<10} {shown} {peak:7.1f}")
+    print(f"-> {args.out / 'assembly.csv'}, {args.out / 'assembly.png'}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction, parents: dict) -> None:
+    p = sub.add_parser("compare-assembly", parents=[parents["run"](), parents["output"]("out/assembly")],
+                       help="cycle time and peak temperature of the external and embedded spring for one pulse "
+                            "(duty x period of heating); writes DIR/assembly.csv, DIR/assembly.png")
+    p.add_argument("--max-s", type=float, default=1800.0, help="give up waiting for martensite after this, s")
+    p.set_defaults(func=run_compare_assembly)

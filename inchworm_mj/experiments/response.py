@@ -1,0 +1,257 @@
+"""``tune-pid`` and ``response``: the paper's displacement loop (section 4, Simulink model) on
+the MuJoCo robot: the automated tuning, the closed-loop step and quarter-period sine responses,
+and the plant's open-loop step response.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from inchworm_mj import outputs
+from inchworm_mj.control.loop import DisplacementController, Response, track
+from inchworm_mj.control.metrics import joule_energy_j, step_metrics
+from inchworm_mj.control.pid import PidGains
+from inchworm_mj.control.settings import ControlSettings, load_settings
+from inchworm_mj.control.tuning import (CriticalPoint, Fopdt, find_critical_gain, fit_fopdt, p_loop_response,
+                                        pid_from_critical)
+from inchworm_mj.params import ZERO_C_IN_K, ConfigError, Params
+from inchworm_mj.progress import Progress
+from inchworm_mj.sma.model import SmaModel
+
+MM = 1e3  # mm per m
+RESPONSE_COLUMNS = ("t_s", "reference_mm", "displacement_mm", "current_a", "sma_temp_c")
+
+
+def step_reference(amplitude_m: float) -> Callable[[float], float]:
+    """A step of ``amplitude_m`` (m) at t = 0."""
+    return lambda t_s: amplitude_m
+
+
+def quarter_sine_reference(amplitude_m: float, period_s: float) -> Callable[[float], float]:
+    """A sin(2 pi t / P) over the first quarter period (0 to A), then held at A (m)."""
+    return lambda t_s: amplitude_m * math.sin(2 * math.pi * min(t_s, period_s / 4) / period_s)
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """Result of the tuning procedure: fitted plant (m/A, s, s), critical point, PID gains, and the
+    open-loop step it was fitted to (of ``step_current_a``)."""
+
+    plant: Fopdt
+    critical: CriticalPoint
+    gains: PidGains
+    step_current_a: float
+    open_loop: Response
+
+
+def tune(params: Params, settings: ControlSettings, progress: Callable[[float, float], None] | None = None) -> Tuning:
+    """Fit a FOPDT model to the open-loop step at ``params.run.current_a``, find its critical gain
+    with the raise-Kp procedure, and set Kp, Ki, Kd by the paper's 60 % rule and Ziegler-Nichols."""
+    ts = settings.tuning
+    step = track(params, step_reference(0.0), ts.identify_horizon_s, settings.pid.control_period_s, None, progress)
+    try:
+        plant = fit_fopdt(step.t_s, step.displacement_m, params.run.current_a)
+    except ValueError:
+        raise ConfigError(f"--current: an open-loop step of {params.run.current_a:g} A did not move the robot in "
+                          f"{ts.identify_horizon_s:g} s; allowed: a current that completes a heating stroke") from None
+    critical = find_critical_gain(lambda kp: p_loop_response(plant, kp), 1.0 / plant.gain)
+    gains = pid_from_critical(critical, ts.gain_fraction, ts.integral_time_ratio, ts.derivative_time_ratio)
+    return Tuning(plant, critical, gains, params.run.current_a, step)
+
+
+def tuning_record(tuning: Tuning, settings: ControlSettings) -> dict:
+    """The saved tuning (``pid.json``), in mm, A and s."""
+    p, c, g, ts = tuning.plant, tuning.critical, tuning.gains, settings.tuning
+    return {
+        "plant": {"step_current_a": tuning.step_current_a, "gain_mm_per_a": p.gain * MM,
+                  "time_constant_s": p.time_constant_s, "dead_time_s": p.dead_time_s},
+        "critical_gain_a_per_mm": c.gain / MM,
+        "critical_period_s": c.period_s,
+        "loop_evaluations": c.evaluations,
+        "rule": {"gain_fraction": ts.gain_fraction, "integral_time_ratio": ts.integral_time_ratio,
+                 "derivative_time_ratio": ts.derivative_time_ratio},
+        "kp_a_per_mm": g.kp_a_m / MM,
+        "ki_a_per_mm_s": g.ki_a_ms / MM,
+        "kd_a_s_per_mm": g.kd_a_s_m / MM,
+    }
+
+
+def gains_from_file(path: Path) -> PidGains:
+    """PID gains from a saved ``pid.json``."""
+    try:
+        record = json.loads(Path(path).read_text())
+        return PidGains(kp_a_m=float(record["kp_a_per_mm"]) * MM, ki_a_ms=float(record["ki_a_per_mm_s"]) * MM,
+                        kd_a_s_m=float(record["kd_a_s_per_mm"]) * MM)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"--gains: cannot read PID gains from {str(path)!r} ({exc}); "
+                          f"allowed: a pid.json written by tune-pid") from None
+
+
+def response_summary(resp: Response, params: Params, settings: ControlSettings) -> dict:
+    """Step metrics (mm, s, %), final displacement, peak SMA temperature and electrical energy."""
+    m = step_metrics(resp.t_s, resp.reference_m, resp.displacement_m, settings.response.settling_band)
+    sma = SmaModel.from_params(params.spring, params.thermal)
+    return {
+        "rise_time_s": m["rise_time_s"],
+        "overshoot_pct": m["overshoot_pct"],
+        "settling_time_s": m["settling_time_s"],
+        "rms_error_mm": m["rms_error"] * MM,
+        "final_displacement_mm": float(resp.displacement_m[-1]) * MM,
+        "max_sma_temp_c": float(np.max(resp.sma_temp_k)) - ZERO_C_IN_K,
+        "energy_j": joule_energy_j(resp.t_s, resp.current_a, sma.resistance(resp.martensite_frac)),
+    }
+
+
+def write_response(out: Path, resp: Response, title: str) -> None:
+    """DIR/response.csv and DIR/response.png."""
+    cols = (resp.t_s, resp.reference_m * MM, resp.displacement_m * MM, resp.current_a, resp.sma_temp_k - ZERO_C_IN_K)
+    outputs.write_csv(out / "response.csv", RESPONSE_COLUMNS, [[float(v) for v in row] for row in zip(*cols)])
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax_i) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, height_ratios=(3, 2))
+    ax.plot(resp.t_s, resp.reference_m * MM, "k--", label="reference")
+    ax.plot(resp.t_s, resp.displacement_m * MM, label="displacement (centre of mass)")
+    ax.set_ylabel("crawl displacement (mm)")
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    ax_i.plot(resp.t_s, resp.current_a, color="tab:red", lw=0.8)
+    ax_i.set_ylabel("current (A)", color="tab:red")
+    ax_i.set_xlabel("time (s)")
+    ax_t = ax_i.twinx()
+    ax_t.plot(resp.t_s, resp.sma_temp_k - ZERO_C_IN_K, color="tab:orange")
+    ax_t.set_ylabel("SMA temperature (C)", color="tab:orange")
+    ax_i.grid(alpha=0.3)
+    outputs.save_figure(fig, out / "response.png")
+    plt.close(fig)
+
+
+def _fmt(value: float | None, unit: str, spec: str = ".1f") -> str:
+    return "n/a" if value is None else f"{value:{spec}} {unit}"
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    _reject_unused(args, "tune-pid", ("duty", "period", "cycles"))
+    params = params_from_args(args)
+    settings = load_settings()
+    tuning = tune(params, settings, Progress("tune-pid (open-loop step)", not args.quiet))
+    record = tuning_record(tuning, settings)
+    outputs.write_json(args.out / "pid.json", record)
+    print(f"plant: {record['plant']['gain_mm_per_a']:.3f} mm/A, tau {record['plant']['time_constant_s']:.2f} s, "
+          f"dead time {record['plant']['dead_time_s']:.2f} s; critical gain {record['critical_gain_a_per_mm']:.4f} A/mm, "
+          f"period {record['critical_period_s']:.2f} s")
+    print(f"PID: Kp {record['kp_a_per_mm']:.4f} A/mm, Ki {record['ki_a_per_mm_s']:.5f} A/(mm s), "
+          f"Kd {record['kd_a_s_per_mm']:.4f} A s/mm  -> {args.out / 'pid.json'}")
+    return 0
+
+
+def run_response(args: argparse.Namespace) -> int:
+    from inchworm_mj.cli import params_from_args
+
+    _reject_unused(args, "response", ("duty", "cycles"))
+    if args.open_loop and (args.sine is not None or args.gains is not None or args.mode is not None):
+        raise ConfigError("--open-loop: takes only --step (the target the plant's step is compared with)")
+    settings = load_settings()
+    if args.mode is not None:
+        settings = replace(settings, pid=replace(settings.pid, mode=args.mode.replace("-", "_")))
+    params = params_from_args(args)
+    amplitude_mm = args.sine if args.sine is not None else (args.step if args.step is not None
+                                                             else settings.response.step_m * MM)
+    if not amplitude_mm > 0:
+        raise ConfigError(f"{'--sine' if args.sine is not None else '--step'}: got {amplitude_mm:g}; allowed: mm > 0")
+    amplitude_m = amplitude_mm / MM
+    if args.sine is not None:
+        period_s = params.run.period_s
+        reference, rise_s = quarter_sine_reference(amplitude_m, period_s), period_s / 4
+        label = f"quarter-period sine {amplitude_mm:g} mm, period {period_s:g} s"
+    else:
+        reference, rise_s = step_reference(amplitude_m), 0.0
+        label = f"step {amplitude_mm:g} mm"
+    horizon_s = args.horizon if args.horizon is not None else rise_s + settings.response.hold_s
+    if not horizon_s > 0:
+        raise ConfigError(f"--horizon: got {horizon_s:g}; allowed: s > 0")
+    quiet = args.quiet
+    summary: dict = {"test": "sine" if args.sine is not None else "step",
+                     "loop": "open" if args.open_loop else "closed", "amplitude_mm": amplitude_mm}
+    if args.open_loop:
+        controller = None
+        summary["step_current_a"] = params.run.current_a
+        label = f"open-loop plant: {params.run.current_a:g} A step, {amplitude_mm:g} mm target"
+    else:
+        if args.gains is not None:
+            gains = gains_from_file(args.gains)
+        else:
+            tuning = tune(params, settings, Progress("tune-pid (open-loop step)", not quiet))
+            outputs.write_json(args.out / "pid.json", tuning_record(tuning, settings))
+            gains = tuning.gains
+        controller = DisplacementController(gains, settings.pid, params.run.current_a, params.spring.max_temp_k)
+        summary.update(actuator=settings.pid.mode, max_current_a=params.run.current_a,
+                       kp_a_per_mm=gains.kp_a_m / MM, ki_a_per_mm_s=gains.ki_a_ms / MM, kd_a_s_per_mm=gains.kd_a_s_m / MM)
+        label = f"{label}, PID ({settings.pid.mode}, max {params.run.current_a:g} A)"
+    if args.sine is not None:
+        summary["period_s"] = params.run.period_s
+    resp = track(params, reference, horizon_s, settings.pid.control_period_s, controller,
+                 Progress(f"response ({summary['loop']} loop)", not quiet))
+    summary.update(surface=params.surface.name, horizon_s=horizon_s, **response_summary(resp, params, settings))
+    write_response(args.out, resp, label)
+    outputs.write_json(args.out / "summary.json", summary)
+    print(f"{label}: rise {_fmt(summary['rise_time_s'], 's')}, overshoot {summary['overshoot_pct']:.1f} %, "
+          f"settling {_fmt(summary['settling_time_s'], 's')}, RMS error {summary['rms_error_mm']:.3f} mm, "
+          f"peak SMA {summary['max_sma_temp_c']:.1f} C  -> {args.out}")
+    return 0
+
+
+def _reject_unused(args: argparse.Namespace, command: str, names: tuple[str, ...]) -> None:
+    """Shared run options that mean nothing to ``command`` are errors, not silently ignored."""
+    for name in names:
+        if getattr(args, name) is not None:
+            raise ConfigError(f"--{name}: not used by {command} (the controller sets the current); allowed: leave it out")
+
+
+def set_option_help(parser: argparse.ArgumentParser, flag: str, text: str) -> None:
+    """Reword a shared option's help where a command gives it its own meaning."""
+    for action in parser._actions:
+        if flag in action.option_strings:
+            action.help = text
+
+
+def register(sub: argparse._SubParsersAction, parents: dict) -> None:
+    p = sub.add_parser("tune-pid", parents=[parents["run"](), parents["output"]("out/tune")],
+                       help="tune the displacement PID (raise Kp to the critical gain, 60 %%, Ziegler-Nichols I and D); "
+                            "writes DIR/pid.json")
+    set_option_help(p, "--current", "current of the open-loop step and limit of the controller, A (paper: 4)")
+    for flag in ("--duty", "--period", "--cycles"):
+        set_option_help(p, flag, argparse.SUPPRESS)
+    p.set_defaults(func=run_tune)
+    p = sub.add_parser("response", parents=[parents["run"](), parents["output"]("out/response")],
+                       help="closed-loop step or quarter-period sine response, or the plant's open-loop step; "
+                            "writes DIR/response.csv, DIR/response.png, DIR/summary.json")
+    ref = p.add_mutually_exclusive_group()
+    ref.add_argument("--step", type=float, metavar="MM", help="step reference, mm (default: 5, the paper's target)")
+    ref.add_argument("--sine", type=float, metavar="AMPLITUDE_MM",
+                     help="quarter-period sine reference A sin(2 pi t / PERIOD) up to A, then held, mm")
+    p.add_argument("--open-loop", action="store_true",
+                   help="the plant's open-loop step: --current switched on at t = 0 and held, compared with --step")
+    p.add_argument("--mode", choices=("continuous", "on-off"),
+                   help="actuator: continuous current, or on/off relay time-proportioning (default: control.toml)")
+    p.add_argument("--gains", type=Path, help="pid.json from tune-pid (default: tune now and save DIR/pid.json)")
+    p.add_argument("--horizon", type=float, metavar="S",
+                   help="simulated time, s (default: rise of the reference + 180 s hold, control.toml)")
+    set_option_help(p, "--period", "period of the sine reference, s (with --sine; default: run.period_s, 240); "
+                             "elsewhere --period is the drive period")
+    set_option_help(p, "--current", "current limit of the controller, or the open-loop step current, A (paper: 4)")
+    set_option_help(p, "--duty", argparse.SUPPRESS)
+    set_option_help(p, "--cycles", argparse.SUPPRESS)
+    p.set_defaults(func=run_response)

@@ -1,0 +1,156 @@
+"""Crawl simulations in parallel on Dask distributed, and the forward x backward friction sweep.
+
+Each simulation is one Dask task (:func:`inchworm_mj.fit.friction.crawl`). By default the tasks
+run on an embedded ``LocalCluster``: one worker process per local core, one thread each (a
+simulation is single-threaded, and MuJoCo's SMA callbacks are per process). ``--scheduler
+ADDRESS`` sends them to an existing Dask scheduler instead; its workers need this package (same
+version) installed.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator, Sequence
+
+import numpy as np
+
+from inchworm_mj import outputs
+from inchworm_mj.fit.friction import crawl, with_coefficients
+from inchworm_mj.params import ConfigError, Params
+
+RANGE_HELP = "START:STOP:COUNT, e.g. 0.2:1.0:9 (COUNT evenly spaced values from START to STOP, all > 0)"
+SWEEP_COLUMNS = ("forward", "backward", "displacement_mm_per_cycle", "speed_mm_s", "max_sma_temp_c", "wall_s",
+                 "error")
+SCHEDULER_TIMEOUT_S = 10.0
+
+
+def parse_range(text: str, flag: str) -> np.ndarray:
+    """``START:STOP:COUNT`` -> COUNT evenly spaced values (COUNT 1 needs START == STOP)."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ConfigError(f"{flag}: got {text!r}; allowed: {RANGE_HELP}") from None
+    if not (np.isfinite([start, stop]).all() and 0 < start <= stop and count >= 1 and (count > 1 or start == stop)):
+        raise ConfigError(f"{flag}: got {text!r}; allowed: {RANGE_HELP}")
+    return np.linspace(start, stop, count)
+
+
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator["object"]:
+    """A ``distributed.Client``: on ``scheduler`` if given, else on a local cluster of ``workers`` processes."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"--scheduler: cannot reach {scheduler!r} ({exc}); allowed: the address of a "
+                              f"running Dask scheduler, e.g. tcp://host:8786") from None
+        with client:
+            try:
+                client.wait_for_workers(1, timeout=SCHEDULER_TIMEOUT_S)
+            except TimeoutError:
+                raise ConfigError(f"--scheduler: {scheduler!r} has no workers after {SCHEDULER_TIMEOUT_S:g} s; "
+                                  f"allowed: a scheduler with workers (dask worker {scheduler})") from None
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        yield client
+
+
+def run_on(client: object, progress: Callable[[float, float], None] | None = None
+           ) -> Callable[[Sequence[Params], bool], list[dict]]:
+    """A ``run_many(params_list, with_trace)`` that maps :func:`crawl` over ``client``, in order."""
+    from distributed import as_completed
+
+    def run_many(params_list: Sequence[Params], with_trace: bool = False) -> list[dict]:
+        futures = client.map(crawl, list(params_list), with_trace=with_trace, pure=False)
+        for i, _ in enumerate(as_completed(futures), 1):
+            if progress is not None:
+                progress(i, len(futures))
+        return client.gather(futures)
+
+    return run_many
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Per-cycle displacement (mm) on a forward x backward grid; NaN where a simulation failed."""
+
+    forward: np.ndarray
+    backward: np.ndarray
+    rows: list[dict]  # one per grid point, forward-major, with the keys of SWEEP_COLUMNS
+    wall_s: float
+
+    @property
+    def displacement_mm(self) -> np.ndarray:
+        """Displacement per cycle, shape (len(backward), len(forward))."""
+        d = np.array([r["displacement_mm_per_cycle"] for r in self.rows], dtype=float)
+        return d.reshape(len(self.forward), len(self.backward)).T
+
+    @property
+    def evaluations_per_s(self) -> float:
+        return len(self.rows) / self.wall_s
+
+
+def sweep(params: Params, forward: np.ndarray, backward: np.ndarray,
+          run_many: Callable[[Sequence[Params], bool], list[dict]]) -> SweepResult:
+    """Simulate every (forward, backward) pair (coefficients as in :mod:`inchworm_mj.fit.friction`)."""
+    points = [(float(f), float(b)) for f in forward for b in backward]
+    start = time.perf_counter()
+    outs = run_many([params.replace_run(surface=with_coefficients(params.surface, f, b)) for f, b in points], False)
+    wall = time.perf_counter() - start
+    rows = [{"forward": f, "backward": b,
+             **{c: o.get(c, float("nan")) for c in SWEEP_COLUMNS[2:-1]}, "error": o.get("error", "")}
+            for (f, b), o in zip(points, outs)]
+    return SweepResult(np.asarray(forward), np.asarray(backward), rows, wall)
+
+
+def write_sweep_csv(path: Path, result: SweepResult) -> None:
+    outputs.write_csv(path, SWEEP_COLUMNS, ([r[c] for c in SWEEP_COLUMNS] for r in result.rows))
+
+
+def plot_heatmap(path: Path, result: SweepResult, params: Params) -> None:
+    """Per-cycle displacement over forward (x) and backward (y) static coefficient."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = result.displacement_mm
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+
+    def edges(v: np.ndarray) -> np.ndarray:
+        if len(v) == 1:
+            return np.array([v[0] * 0.95, v[0] * 1.05])
+        mid = (v[1:] + v[:-1]) / 2
+        return np.r_[2 * v[0] - mid[0], mid, 2 * v[-1] - mid[-1]]
+
+    mesh = ax.pcolormesh(edges(result.forward), edges(result.backward), np.ma.masked_invalid(d), cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="displacement per cycle (mm)")
+    if d.size <= 144:
+        for j, b in enumerate(result.backward):
+            for i, f in enumerate(result.forward):
+                ax.text(f, b, "x" if np.isnan(d[j, i]) else f"{d[j, i]:.1f}", ha="center", va="center",
+                        fontsize=7, color="w")
+    lim = [max(result.forward.min(), result.backward.min()), min(result.forward.max(), result.backward.max())]
+    if lim[0] < lim[1]:
+        ax.plot(lim, lim, "w--", lw=0.8, label="forward = backward")
+        ax.legend(loc="lower right", fontsize=8)
+    run = params.run
+    ax.set_xlabel("forward static coefficient")
+    ax.set_ylabel("backward static coefficient")
+    ax.set_title(f"{params.surface.name}: {run.current_a:g} A, duty {run.duty:g}, period {run.period_s:g} s, "
+                 f"{run.cycles} cycle(s)", fontsize=9)
+    outputs.save_figure(fig, path)
+    plt.close(fig)

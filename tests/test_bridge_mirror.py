@@ -1,0 +1,220 @@
+"""``bridge mirror`` and ``bridge emulate``: a mirrored cycle, refusals before sending, and every way a run
+can end (finished, Ctrl-C, SIGTERM, an exception, a lost link) leaving the output off."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from inchworm_mj.bridge import mirror as mirror_mod
+from inchworm_mj.bridge.emulator import Emulator, SpringSensor
+from inchworm_mj.bridge.mirror import make_plan, mirror
+from inchworm_mj.bridge.protocol import FaultCode
+from inchworm_mj.bridge.safety import Limits
+from inchworm_mj.bridge.transport import Link
+from inchworm_mj.cli import main
+from inchworm_mj.params import load_params
+
+from test_bridge_link import ROOT, SLACK_S, wait_for  # tests/ is on sys.path under pytest
+
+SHORT = ["--period", "2", "--duty", "0.25", "--cycles", "1", "--current", "2", "--min-off-time", "0.1"]
+
+
+def frames(out: Path) -> list[dict]:
+    return [json.loads(line) for line in (out / "frames.jsonl").read_text().splitlines()]
+
+
+def test_a_mirrored_cycle_side_by_side(tmp_path, capsys):
+    params = load_params(overrides={"run": {"period_s": 2.0, "current_a": 2.0, "cycles": 1}})
+    with Emulator(sensor=SpringSensor(params, time_scale=2.0)) as emu:
+        rc = main(["bridge", "mirror", "--port", emu.port, *SHORT, "--time-scale", "2", "--out", str(tmp_path)])
+        transitions = [(t - emu.transitions[0][0], on) for t, on in emu.transitions]
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert "sim T C" in out and "sent OUTPUT on" in out and "output OFF (confirmed)" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["edges_sent"] == 2 and summary["output_off_confirmed"] and summary["faults"] == []
+    assert summary["sim_time_s"] == pytest.approx(2.0, abs=0.01)
+    assert summary["board_peak_temp_c"] == pytest.approx(summary["sim_peak_temp_c"], abs=3.0)
+    ons = [(t, on) for t, on in transitions if on]
+    assert len(ons) == 1
+    on_at = ons[0][0]
+    off_at = next(t for t, on in transitions if t > on_at and not on)
+    assert off_at - on_at == pytest.approx(0.25, abs=0.06), transitions  # duty 0.25 of a 1 s wall period
+    log = frames(tmp_path)
+    drive = next(e for e in log if e.get("type") == "SET_DRIVE")
+    assert drive["fields"] == {"current_ma": 2000, "duty_e4": 2500, "period_ms": 1000}
+    sent = [e["fields"]["on"] for e in log if e.get("dir") == "tx" and e["type"] == "OUTPUT"]
+    assert sent == [0, 1, 0, 0]  # off at the start, the two edges, off at the end
+    assert sum(e.get("type") == "HEARTBEAT" for e in log) >= 5
+    assert any(e.get("type") == "TELEMETRY" for e in log)
+
+
+def test_dry_run_prints_what_would_be_sent(capsys):
+    assert main(["bridge", "mirror", "--dry-run", *SHORT, "--time-scale", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "SET_DRIVE current_ma=2000 duty_e4=2500 period_ms=1000" in out
+    assert "at      0.250 s (sim      0.500 s): OUTPUT on=0" in out
+
+
+@pytest.mark.parametrize("flags, field", [
+    (["--current", "6"], "--current"),
+    (["--current", "4", "--period", "240", "--min-off-time", "60"], "150 C limit"),
+    (["--duty", "0.6"], "--duty"),
+    (["--period", "200", "--duty", "0.5"], "on for 100 s"),
+    (["--min-off-time", "5"], "off for 1.5 s"),
+    (["--time-scale", "0"], "--time-scale"),
+    (["--max-duty", "2"], "--max-duty"),
+])
+def test_a_drive_over_a_limit_is_refused_before_anything_is_sent(tmp_path, capsys, flags, field):
+    with Emulator() as emu:
+        rc = main(["bridge", "mirror", "--port", emu.port, *SHORT, *flags, "--out", str(tmp_path)])
+        board = emu.board
+        assert board.drive is None and board.last_heartbeat is None and board.rx_errors == 0
+    err = capsys.readouterr().err
+    assert rc == 2 and field in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "frames.jsonl").exists()
+
+
+def test_the_boards_own_limits_apply_too(tmp_path, capsys):
+    with Emulator() as emu:
+        rc = main(["bridge", "mirror", "--port", emu.port, *SHORT, "--current", "5.5", "--max-current", "10",
+                   "--out", str(tmp_path)])
+        assert emu.board.drive is None and not emu.board.output
+    assert rc == 2 and "allowed: 0 to 5 A" in capsys.readouterr().err
+    sent = {e["type"] for e in frames(tmp_path) if e.get("dir") == "tx"}
+    assert "SET_DRIVE" not in sent and sent <= {"HELLO", "OUTPUT"}
+
+
+def _short_run(time_scale: float = 1.0, period_s: float = 20.0):
+    params = load_params(overrides={"run": {"period_s": period_s, "current_a": 2.0, "cycles": 1, "duty": 0.25}})
+    return params, make_plan(params, time_scale), Limits(min_off_time_s=0.1, max_temp_k=params.spring.max_temp_k)
+
+
+def test_an_exception_ends_with_output_off(monkeypatch):
+    params, plan, limits = _short_run()
+    calls = {"n": 0}
+    real = mirror_mod.Simulation.advance_to
+
+    def failing(self, t_s, *a, **kw):
+        calls["n"] += 1
+        if calls["n"] > 20:
+            raise RuntimeError("simulated failure")
+        return real(self, t_s, *a, **kw)
+
+    monkeypatch.setattr(mirror_mod.Simulation, "advance_to", failing)
+    with Emulator() as emu:
+        with pytest.raises(RuntimeError, match="simulated failure"):
+            mirror(params, Link(emu.port), plan, limits, lambda s: None, quiet=True)
+        assert True in [on for _, on in emu.transitions], "the pulse had started"
+        assert not emu.board.output and emu.board.fault == FaultCode.NONE  # switched off, not by the watchdog
+
+
+class _Proxy(threading.Thread):
+    """A TCP forwarder whose cable can be cut for good."""
+
+    def __init__(self, target_url: str) -> None:
+        super().__init__(daemon=True)
+        self.target = int(target_url.rsplit(":", 1)[1])
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.url = f"socket://127.0.0.1:{self.server.getsockname()[1]}"
+        self.conns: list[socket.socket] = []
+
+    def run(self) -> None:
+        while True:
+            try:
+                host, _ = self.server.accept()
+            except OSError:
+                return
+            board = socket.create_connection(("127.0.0.1", self.target))
+            self.conns += [host, board]
+            for a, b in ((host, board), (board, host)):
+                threading.Thread(target=self._pipe, args=(a, b), daemon=True).start()
+
+    @staticmethod
+    def _pipe(a: socket.socket, b: socket.socket) -> None:
+        try:
+            while data := a.recv(4096):
+                b.sendall(data)
+        except OSError:
+            pass
+
+    def cut(self) -> None:
+        self.server.shutdown(socket.SHUT_RDWR)  # wakes the blocked accept(); close() alone would not
+        self.server.close()
+        for s in self.conns:
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            s.close()
+
+
+def test_a_lost_link_ends_with_output_off():
+    params, plan, limits = _short_run()
+    with Emulator(tcp_port=0) as emu:
+        proxy = _Proxy(emu.port)
+        proxy.start()
+        results = []
+        run = threading.Thread(target=lambda: results.append(
+            mirror(params, Link(proxy.url, reconnect_s=0.5), plan, limits, lambda s: None, quiet=True)))
+        run.start()
+        assert wait_for(lambda: emu.board.output, 10.0)
+        proxy.cut()
+        cut = time.monotonic()
+        assert wait_for(lambda: not emu.board.output, 2.0)
+        latency_s = emu.transitions[-1][0] - cut
+        run.join(10.0)
+        assert not run.is_alive()
+    result = results[0]
+    assert latency_s <= 0.5 + SLACK_S and emu.board.fault == FaultCode.WATCHDOG
+    assert result.error and "no answer" in result.error and not result.output_off_confirmed
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_and_sigterm_end_with_output_off(tmp_path, sig):
+    with Emulator() as emu:
+        host = subprocess.Popen(
+            [sys.executable, "-m", "inchworm_mj.cli", "bridge", "mirror", "--port", emu.port, "--period", "20",
+             "--duty", "0.25", "--cycles", "1", "--current", "2", "--min-off-time", "1", "--quiet",
+             "--out", str(tmp_path)],
+            cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True)
+        try:
+            assert wait_for(lambda: emu.board.output, 30.0), "the mirror never switched the output on"
+            host.send_signal(sig)
+            sent = time.monotonic()
+            assert wait_for(lambda: not emu.board.output, 2.0)
+            latency_s = emu.transitions[-1][0] - sent
+            out, _ = host.communicate(timeout=10)
+        finally:
+            host.kill()
+        assert emu.board.fault == FaultCode.NONE, "switched off by the host, not by the watchdog"
+    assert host.returncode == 130, out
+    assert latency_s < 0.5 and "output OFF (confirmed)" in out
+    assert json.loads((tmp_path / "summary.json").read_text())["interrupted"]
+
+
+def test_emulate_prints_the_port_to_connect_to(capsys):
+    assert main(["bridge", "emulate", "--duration", "0.2", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "emulated board on /dev/" in out and "bridge mirror --port /dev/" in out
+
+
+def test_a_latched_fault_blocks_the_run_until_cleared_on_request(tmp_path, capsys):
+    with Emulator() as emu:
+        emu.board.fault = FaultCode.OVERTEMP
+        args = ["bridge", "mirror", "--port", emu.port, *SHORT, "--time-scale", "4", "--out", str(tmp_path), "--quiet"]
+        assert main(args) == 1
+        assert "latched OVERTEMP fault" in capsys.readouterr().err and emu.board.drive is None
+        assert main([*args, "--clear-fault"]) == 0
+        assert emu.board.fault == FaultCode.NONE and not emu.board.output

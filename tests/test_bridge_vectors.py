@@ -1,0 +1,167 @@
+"""The Python protocol and emulator against firmware/test_vectors.txt, and the C core against the same file."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import struct
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from inchworm_mj.bridge import emulator, protocol
+from inchworm_mj.bridge.protocol import MESSAGES, FaultCode, MsgType, Reason
+
+FIRMWARE = Path(__file__).resolve().parent.parent / "firmware"
+VECTORS = FIRMWARE / "test_vectors.txt"
+BUILD_KEYS = ("version", "pad", "crc_xor", "truncate")
+
+
+def _value(token: str) -> int:
+    for enum in (MsgType, Reason, FaultCode):
+        if token in enum.__members__:
+            return int(enum[token])
+    return int(token, 0)
+
+
+def _statements() -> list[tuple[int, str, list[str]]]:
+    out = []
+    for n, line in enumerate(VECTORS.read_text().splitlines(), 1):
+        words = line.split("#", 1)[0].split()
+        if words:
+            out.append((n, words[0], words[1:]))
+    return out
+
+
+def _kv(words: list[str]) -> dict[str, int | str]:
+    pairs = dict(w.split("=", 1) for w in words)
+    return {k: v if k == "raw" else _value(v) for k, v in pairs.items()}
+
+
+def _unhex(token: str) -> bytes:
+    return b"" if token == "-" else bytes.fromhex(token)
+
+
+def _raw(to_board: bool, msg_type: int, fields: dict) -> bytes:
+    """A frame from named fields, with the vector file's keys for building bad ones."""
+    cls = MESSAGES.get((to_board, msg_type))
+    names = [f.name for f in dataclasses.fields(cls)] if cls else []
+    payload = cls(**{k: fields.get(k, 0) for k in names}).payload() if cls else b""
+    raw = protocol.raw_frame(msg_type, fields.get("seq", 0), payload + bytes(fields.get("pad", 0)),
+                             fields.get("version", protocol.VERSION))
+    crc = struct.unpack("<H", raw[-2:])[0] ^ fields.get("crc_xor", 0)
+    raw = raw[:-2] + struct.pack("<H", crc)
+    return raw[:len(raw) - fields.get("truncate", 0)]
+
+
+def _check_fields(want: dict, seq: int, msg: protocol.Message, where: str) -> None:
+    got = {"seq": seq, **dataclasses.asdict(msg)}
+    for key, value in want.items():
+        if key in BUILD_KEYS or key == "raw":
+            continue
+        assert got[key] == value, f"{where}: {key} = {got[key]}, vectors say {value}"
+
+
+def _scenarios() -> dict[str, list[tuple[int, str, list[str]]]]:
+    found: dict[str, list] = {}
+    current = None
+    for n, cmd, args in _statements():
+        if cmd == "scenario":
+            current = found.setdefault(args[0], [])
+        elif cmd == "end":
+            current = None
+        elif current is not None:
+            current.append((n, cmd, args))
+    return found
+
+
+def test_limits_match_the_emulator() -> None:
+    limits = dataclasses.asdict(emulator.BoardLimits())
+    extra = {"version": protocol.VERSION, "max_frame": protocol.MAX_FRAME,
+             **dict(zip(("fw_major", "fw_minor", "fw_patch"), emulator.FIRMWARE_VERSION))}
+    seen = set()
+    for n, cmd, args in _statements():
+        if cmd == "limit":
+            name, value = args[0], _value(args[1])
+            assert {**limits, **extra}[name] == value, f"line {n}: limit {name}"
+            seen.add(name)
+    assert set(limits) <= seen, "every emulator limit is pinned down by the vectors"
+
+
+def test_crc_and_cobs() -> None:
+    count = 0
+    for n, cmd, args in _statements():
+        if cmd == "crc":
+            assert protocol.crc16(_unhex(args[0])) == int(args[1], 16), f"line {n}"
+        elif cmd == "cobs":
+            raw, enc = _unhex(args[0]), _unhex(args[1])
+            assert protocol.cobs_encode(raw) == enc, f"line {n}"
+            assert protocol.cobs_decode(enc) == raw, f"line {n}"
+        elif cmd == "cobs_bad":
+            with pytest.raises(protocol.FrameError):
+                protocol.cobs_decode(_unhex(args[0]))
+        else:
+            continue
+        count += 1
+    assert count >= 10
+
+
+def test_frames() -> None:
+    types = set()
+    for n, cmd, args in _statements():
+        if cmd != "frame":
+            continue
+        to_board, msg_type, fields = args[0] == "to_board", _value(args[1]), _kv(args[2:])
+        raw = bytes.fromhex(fields["raw"])
+        assert _raw(to_board, msg_type, fields) == raw, f"line {n}: encoding"
+        seq, msg = protocol.decode(raw, to_board)
+        _check_fields(fields, seq, msg, f"line {n}")
+        assert protocol.encode(msg, seq) == protocol.cobs_encode(raw) + b"\x00"
+        types.add((to_board, msg_type))
+    assert types == set(MESSAGES), "every message has a vector"
+
+
+@pytest.mark.parametrize("name", sorted(_scenarios()))
+def test_scenario(name: str) -> None:
+    board = None
+    deframer = protocol.Deframer()
+    sent: list[bytes] = []
+    for n, cmd, args in _scenarios()[name]:
+        where = f"line {n} in {name}"
+        if cmd == "init":
+            fields = _kv(args[1:])
+            board = emulator.Board(fields.get("device_id", 0), _value(args[0]),
+                                   reset_fault=FaultCode(fields.get("reset_fault", 0)))
+        elif cmd == "rx":
+            board.receive(protocol.cobs_encode(_raw(True, _value(args[1]), _kv(args[2:]))) + b"\x00", _value(args[0]))
+        elif cmd == "bytes":
+            board.receive(_unhex(args[1]), _value(args[0]))
+        elif cmd == "tick":
+            fields = _kv(args[1:])
+            board.tick(_value(args[0]), fields.get("measured_ma"), fields.get("temp_cdeg"))
+        elif cmd == "expect":
+            sent += deframer.feed(bytes(board.tx))
+            board.tx.clear()
+            assert sent, f"{where}: expected {args[0]}, the board sent nothing more"
+            seq, msg = protocol.decode(sent.pop(0), to_board=False)
+            assert msg.TYPE == _value(args[0]), f"{where}: got {msg}"
+            _check_fields(_kv(args[1:]), seq, msg, where)
+        elif cmd == "quiet":
+            assert not sent and not board.tx, f"{where}: the board sent more"
+        elif cmd == "state":
+            fields = _kv(args)
+            got = {"output": int(board.output), "fault": int(board.fault), "rx_errors": board.rx_errors}
+            for key, value in fields.items():
+                assert got[key] == value, f"{where}: {key} = {got[key]}, vectors say {value}"
+        else:
+            raise AssertionError(f"{where}: unknown statement {cmd}")
+    assert not sent and not board.tx, f"{name}: unchecked frames at the end"
+
+
+@pytest.mark.skipif(shutil.which("make") is None or shutil.which("cc") is None, reason="needs make and a C compiler")
+def test_c_core_passes_the_same_vectors() -> None:
+    """``make -C firmware ci``: the C unit test, and the STM32 cross-compile where arm-none-eabi-gcc exists."""
+    run = subprocess.run(["make", "-C", str(FIRMWARE), "ci"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert " 0 failures" in run.stdout

@@ -1,0 +1,176 @@
+"""Friction tools: the tribometer command, tune-friction (displacement and trace), sweep-friction."""
+
+from __future__ import annotations
+
+import csv
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inchworm_mj.cli import main
+from inchworm_mj.fit import friction
+from inchworm_mj.fit.sweep import parse_range
+from inchworm_mj.params import ConfigError, load_params, load_surface
+
+DATA = Path(str(resources.files("inchworm_mj.data")))
+SHORT = ["--period", "40", "--duty", "0.75", "--cycles", "1"]  # one heating stroke, ~0.5 s a simulation
+# rear and front feet differ, so --foot front must read the front foot's coefficients
+SURFACE_FILE = """
+[test]
+static = [0.6, 1.5, 1.0]
+kinetic = [0.5, 1.2, 0.8]
+[test.front]
+static = [0.8, 1.2, 1.1]
+kinetic = [0.7, 1.0, 0.9]
+"""
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_tribometer_breakaway_is_mu_n_and_directions_differ(tmp_path: Path) -> None:
+    surfaces = tmp_path / "surfaces.toml"
+    surfaces.write_text(SURFACE_FILE)
+    out = tmp_path / "tri"
+    assert main(["tribometer", "--surface-file", str(surfaces), "--surface", "test", "--foot", "front",
+                 "--out", str(out), "--quiet"]) == 0
+    rows = {r["direction"]: r for r in _rows(out / "tribometer.csv")}
+    front = load_surface("test", surfaces).front
+    for i, direction in enumerate(("forward", "backward", "sideways")):
+        r = rows[direction]
+        assert float(r["breakaway_force_n"]) == pytest.approx(front.static[i] * float(r["normal_n"]), rel=0.05)
+        assert abs(float(r["creep_speed_nm_s"])) < 500  # under half the breakaway load the foot holds
+    ratio = float(rows["backward"]["breakaway_force_n"]) / float(rows["forward"]["breakaway_force_n"])
+    assert ratio == pytest.approx(1.2 / 0.8, rel=0.05)
+    assert (out / "tribometer.png").stat().st_size > 0
+    assert {r["direction"] for r in _rows(out / "tribometer_ramps.csv")} == set(rows)
+
+
+def test_coefficients_scale_static_and_kinetic_together() -> None:
+    base = load_params().surface
+    s = friction.with_coefficients(base, 0.9, 1.8)
+    assert friction.coefficients(s) == pytest.approx((0.9, 1.8))
+    for new, old in ((s.rear, base.rear), (s.front, base.front)):
+        assert np.array(new.kinetic) / np.array(new.static) == pytest.approx(np.array(old.kinetic) / np.array(old.static))
+        assert new.static[2] == old.static[2] and new.kinetic[2] == old.kinetic[2]
+
+
+def test_least_squares_recovers_known_coefficients_of_a_smooth_model() -> None:
+    """The search itself, on a stand-in 'simulator' whose feet depend smoothly on the coefficients."""
+    t = np.linspace(0.0, 40.0, 81)
+    truth = (0.83, 1.27)
+
+    def feet(f: float, b: float) -> dict:
+        s = np.clip((t - 10.0) / 20.0, 0.0, 1.0)
+        return {"t_s": t, "rear_x_m": 5e-3 * s / f + 1e-3 * b * s**2, "front_x_m": -3e-3 * s * b / (f + b),
+                "displacement_mm_per_cycle": 0.0}
+
+    def run_many(params_list, with_trace):
+        return [feet(*friction.coefficients(p.surface)) for p in params_list]
+
+    params = load_params()
+    measured = friction.trace_of(feet(*truth), t)
+    fit = friction.fit_trace(params, measured, ((0.6, 1.5), (1.0, 1.5)), run_many, grid=3)
+    assert fit.forward == pytest.approx(truth[0], rel=0.05)
+    assert fit.backward == pytest.approx(truth[1], rel=0.05)
+    assert fit.residual_mm < 0.01
+    assert 9 < fit.evaluations <= 9 + 3 * friction.MAX_ITERATIONS
+
+
+def test_trace_fit_on_the_example_trace(tmp_path: Path) -> None:
+    """A trace the simulator makes with known coefficients, fitted through the command line.
+
+    The shipped ``example_trace.csv`` is this trace as made when it was committed; the test makes
+    it afresh so that it always matches the current model.
+    """
+    truth = friction.coefficients(load_surface("sandpaper", DATA / "example_surface.toml"))
+    params = load_params(DATA / "example_trace.toml", surface_file=DATA / "example_surface.toml")
+    trace = friction.simulated_trace(params, 0.5)
+    assert np.array_equal(friction.read_trace(DATA / "example_trace.csv").t_s, trace.t_s)
+    measured = tmp_path / "measured.csv"
+    friction.write_trace(measured, trace)
+    out = tmp_path / "fit"
+    assert main(["tune-friction", "--trajectory", str(measured), "--config", str(DATA / "example_trace.toml"),
+                 "--grid", "3", "--workers", "2", "--quiet", "--out", str(out)]) == 0
+    fit = json.loads((out / "fit.json").read_text())
+    assert friction.coefficients(load_surface("sandpaper", out / "surface.toml")) == (fit["forward"], fit["backward"])
+    assert (out / "fit.png").stat().st_size > 0 and len(_rows(out / "trace_fit.csv")) == len(trace.t_s)
+    travel_mm = 1e3 * max(np.ptp(trace.rear_x_m), np.ptp(trace.front_x_m))
+    assert fit["residual"] < 0.05 * travel_mm  # the fitted crawl follows the trace
+    err = [abs(fit["forward"] / truth[0] - 1), abs(fit["backward"] / truth[1] - 1)]
+    if max(err) > 0.05:
+        pytest.xfail(f"fitted ({fit['forward']:.3f}, {fit['backward']:.3f}) vs true {truth}: the trace follows "
+                     f"to {fit['residual']:.3f} mm RMS but does not pin the coefficients (docs/friction.md, "
+                     f"'What a trace can tell')")
+
+
+def test_tune_to_a_target_displacement(tmp_path: Path) -> None:
+    target = 2.0
+    out = tmp_path / "tune"
+    assert main(["tune-friction", "--target-displacement", str(target), *SHORT, "--grid", "3", "--workers", "2",
+                 "--quiet", "--out", str(out)]) == 0
+    fit = json.loads((out / "fit.json").read_text())
+    assert set(fit) >= {"forward", "backward", "residual", "evaluations"}
+    assert fit["residual"] == pytest.approx(abs(fit["displacement_mm_per_cycle"] - target))
+    assert fit["residual"] < 0.1 * target
+    # the surface file is accepted as it is, and crawls what the fit said
+    p = load_params(overrides={"run": {"period_s": 40.0, "duty": 0.75, "cycles": 1}}, surface_file=out / "surface.toml")
+    assert friction.crawl(p)["displacement_mm_per_cycle"] == pytest.approx(fit["displacement_mm_per_cycle"], abs=1e-9)
+
+
+def test_sweep_on_a_local_cluster(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    assert main(["sweep-friction", "--forward", "0.5:0.8:2", "--backward", "1.2:1.5:2", *SHORT, "--workers", "2",
+                 "--quiet", "--out", str(out)]) == 0
+    rows = _rows(out / "sweep.csv")
+    assert [(float(r["forward"]), float(r["backward"])) for r in rows] == [(0.5, 1.2), (0.5, 1.5), (0.8, 1.2), (0.8, 1.5)]
+    assert all(np.isfinite(float(r["displacement_mm_per_cycle"])) and not r["error"] for r in rows)
+    assert (out / "heatmap.png").stat().st_size > 0
+
+
+def test_sweep_on_an_existing_scheduler(tmp_path: Path) -> None:
+    from distributed import LocalCluster
+
+    out = tmp_path / "sweep"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main(["sweep-friction", "--forward", "0.6:0.6:1", "--backward", "1.2:1.5:2", *SHORT,
+                     "--scheduler", cluster.scheduler_address, "--quiet", "--out", str(out)]) == 0
+    assert len(_rows(out / "sweep.csv")) == 2
+
+
+def test_parse_range() -> None:
+    assert parse_range("0.2:1.0:9", "--forward") == pytest.approx(np.linspace(0.2, 1.0, 9))
+    assert parse_range("0.7:0.7:1", "--forward") == pytest.approx([0.7])
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["sweep-friction", "--forward", "0.2:1.0", "--backward", "0.5:2.0:9"], "--forward"),
+    (["sweep-friction", "--forward", "0.2:1.0:9", "--backward", "a:b:c"], "--backward"),
+    (["sweep-friction", "--forward", "1.0:0.2:9", "--backward", "0.5:2.0:9"], "--forward"),
+    (["sweep-friction", "--forward", "0.2:1.0:0", "--backward", "0.5:2.0:9"], "--forward"),
+    (["sweep-friction", "--forward", "0.2:1.0:3", "--backward", "0.5:2.0:3", "--surface", "ice"], "--surface"),
+    (["tribometer", "--surface", "ice"], "--surface"),
+    (["tune-friction", "--target-displacement", "8.1", "--surface", "ice"], "--surface"),
+    (["tune-friction", "--target-displacement", "8.1", "--forward-bounds", "1.5:1.0"], "--forward-bounds"),
+    (["tune-friction", "--target-displacement", "-1"], "--target-displacement"),
+    (["tune-friction", "--trajectory", "no/such.csv"], "--trajectory"),
+    (["tune-friction", "--target-displacement", "8.1", "--workers", "0"], "--workers"),
+])
+def test_bad_input_gives_one_line_and_exit_2(argv: list[str], flag: str, tmp_path: Path,
+                                             capsys: pytest.CaptureFixture) -> None:
+    assert main([*argv, "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("inchworm-mj: error:") and flag in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_bounds_needed_for_a_surface_without_a_literature_band() -> None:
+    with pytest.raises(ConfigError, match="--forward-bounds"):
+        friction.parse_bounds(None, "--forward-bounds", "test", 0.6)
+    assert friction.parse_bounds(None, "--forward-bounds", "sandpaper", 0.6) == (0.6, 1.5)
+    assert friction.parse_bounds("0.3:0.9", "--forward-bounds", "test", 0.6) == (0.3, 0.9)

@@ -1,0 +1,46 @@
+"""The paper's two-point model (eqs. 16-19, Table 1): its stages and what it needs to crawl."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from inchworm_mj.build import build_model
+from inchworm_mj.experiments.models import stages, symmetric_friction
+from inchworm_mj.params import load_params
+from inchworm_mj.reduced import robot_mass_kg, simulate_reduced
+
+P = load_params(overrides={"run": {"cycles": 1}})
+HEAT_S = P.run.duty * P.run.period_s
+
+
+def test_mass_matches_the_mujoco_model() -> None:
+    m = build_model(P)
+    robot = m.body_subtreemass[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")]
+    assert robot_mass_kg(P) == pytest.approx(robot, rel=1e-9)
+
+
+def test_stages_follow_table_1() -> None:
+    """Heating: A forward, B held; cooling: B forward, A held; one stroke per cycle."""
+    r = simulate_reduced(P)
+    s = stages(r.t_s, r.rear_x_m, r.front_x_m, HEAT_S)
+    assert s["rear_heating_mm"] > 2.0 and s["front_heating_mm"] == 0.0
+    assert s["front_cooling_mm"] == pytest.approx(s["rear_heating_mm"], rel=1e-6) and s["rear_cooling_mm"] == 0.0
+    sliding_heat = set(r.sliding[(r.t_s <= HEAT_S) & (r.sliding >= 0)])
+    sliding_cool = set(r.sliding[(r.t_s > HEAT_S) & (r.sliding >= 0)])
+    assert sliding_heat == {0} and sliding_cool == {1}
+    assert r.xi[-1] > 0.95
+
+
+def test_no_crawl_without_direction_dependent_friction() -> None:
+    r = simulate_reduced(symmetric_friction(P))
+    assert np.ptp(r.rear_x_m) + np.ptp(r.front_x_m) > 1e-3  # the feet move ...
+    assert (r.rear_x_m[-1] + r.front_x_m[-1]) - (r.rear_x_m[0] + r.front_x_m[0]) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_no_second_stroke_without_the_body_bias() -> None:
+    """Eqs. 16-19 as printed have no restoring force: the cold spring is never re-extended."""
+    r = simulate_reduced(P, push_n=0.0)
+    s = stages(r.t_s, r.rear_x_m, r.front_x_m, HEAT_S)
+    assert s["rear_heating_mm"] > 2.0 and s["front_cooling_mm"] == 0.0
