@@ -129,8 +129,7 @@ def build_block_spec(p: Params) -> mujoco.MjSpec:
     spec.delete(spec.tendon("sma_spring"))
     spec.delete(spec.site("rear_anchor"))
     spec.delete(spec.equality("front_stick"))
-    for name in ("front_normal", "front_vel"):
-        spec.delete(spec.sensor(name))
+    spec.delete(spec.sensor("front_normal"))
     return spec
 
 

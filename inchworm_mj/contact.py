@@ -12,18 +12,20 @@ the foot's contacts before the constraint solve).
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 from inchworm_mj.friction import next_state
 from inchworm_mj.params import FootFriction
 
 MIN_FRICTION = 1e-5  # MuJoCo's smallest contact friction (mjMINMU)
+ROLL_SHIFT_M = 1e-3  # a stuck foot's contact centroid moving this far across its sole means it tipped
 
 
 class StickSlipFoot:
     """One foot named ``name`` (geom ``{name}_foot``, site ``{name}_sole``, equality ``{name}_stick``)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, name: str, friction: FootFriction,
-                 stick_speed_m_s: float) -> None:
+                 stick_speed_m_s: float, stribeck_speed_m_s: float) -> None:
         def idx(obj: mujoco.mjtObj, suffix: str) -> int:
             i = mujoco.mj_name2id(model, obj, f"{name}_{suffix}")
             if i < 0:
@@ -32,19 +34,58 @@ class StickSlipFoot:
 
         self.friction = friction
         self.stick_speed = stick_speed_m_s
+        self.stribeck_speed = stribeck_speed_m_s
         self.stuck = False
         self.hold_force = (0.0, 0.0)
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
         self.eq = idx(mujoco.mjtObj.mjOBJ_EQUALITY, "stick")
         self.normal_adr = int(model.sensor_adr[idx(mujoco.mjtObj.mjOBJ_SENSOR, "normal")])
-        self.vel_adr = int(model.sensor_adr[idx(mujoco.mjtObj.mjOBJ_SENSOR, "vel")])
         # views into fixed mjModel/mjData buffers, made once (each attribute access builds a new view)
         self._sensors = data.sensordata
         self._sole = data.site_xpos[self.site]
+        body = int(model.geom_bodyid[self.geom])
+        self._model, self._body = model, body
+        self._velocity = np.zeros(6)  # spatial velocity of the foot [angular, linear], world frame
+        self._body_pos, self._body_mat = data.xpos[body], data.xmat[body]
         self._anchor = model.eq_data[self.eq]
         self._active = data.eq_active
         self._friction = model.geom_friction[self.geom]
+
+    def contact_point(self, d: mujoco.MjData) -> np.ndarray:
+        """Centroid of the foot's contact points (the sole centre if it has none), world frame (m).
+
+        A tilted foot touches with an edge: that edge, not the sole centre, is where it sticks or slips.
+        """
+        con = d.contact
+        mine = (con.geom[:, 0] == self.geom) | (con.geom[:, 1] == self.geom)
+        return con.pos[mine].mean(axis=0) if mine.any() else self._sole.copy()
+
+    def slip_velocity(self, d: mujoco.MjData, point: np.ndarray) -> tuple[float, float]:
+        """Horizontal velocity (m/s) of the foot's material point at ``point``: v + w x r."""
+        mujoco.mj_objectVelocity(self._model, d, mujoco.mjtObj.mjOBJ_BODY, self._body, self._velocity, 0)
+        w, v = self._velocity[:3], self._velocity[3:]
+        r = point - self._body_pos
+        return float(v[0] + w[1] * r[2] - w[2] * r[1]), float(v[1] + w[2] * r[0] - w[0] * r[2])
+
+    def _follow_rolling(self, d: mujoco.MjData) -> None:
+        """Move the stick point to where the foot now touches when it tips onto an edge or back.
+
+        A stuck foot that tilts pivots about the edge it tilts onto: its contact centroid jumps
+        across the sole while nothing slides. Holding the old material point would drag the foot;
+        the stick point becomes the new contact centroid instead (re-anchored where it is now).
+        """
+        point = self.contact_point(d)
+        rot = self._body_mat.reshape(3, 3)
+        local = rot.T @ (point - self._body_pos)
+        if (local[0] - self._anchor[0]) ** 2 + (local[1] - self._anchor[1]) ** 2 > ROLL_SHIFT_M**2:
+            self._anchor_at_contact(point)
+
+    def _anchor_at_contact(self, point: np.ndarray) -> None:
+        """Stick point = ``point``, fixed in the foot (so a foot held at its edge can still roll about it)."""
+        rot = self._body_mat.reshape(3, 3)
+        self._anchor[0:3] = rot.T @ (point - self._body_pos)
+        self._anchor[3:6] = point
 
     def normal_force(self, d: mujoco.MjData) -> float:
         """Normal load on the sole (N), from the touch sensor."""
@@ -55,23 +96,28 @@ class StickSlipFoot:
 
         Returns the efc row after this foot's rows (stick rows come first, in equality order).
         """
+        normal = float(self._sensors[self.normal_adr])
+        point = None
         if self.stuck:
             efc = d.efc_force
             fx, fy = float(efc[row]), float(efc[row + 1])
             row += 3
+            vx = vy = 0.0
+            self._follow_rolling(d)
         else:
             fx = fy = 0.0
+            point = self.contact_point(d)
+            vx, vy = self.slip_velocity(d, point)
         self.hold_force = (fx, fy)
-        s, v = self._sensors, self.vel_adr
-        state = next_state(self.friction, self.stuck, fx, fy, float(s[self.normal_adr]), float(s[v]),
-                           float(s[v + 1]), self.stick_speed)
-        sole = self._sole
+        state = next_state(self.friction, self.stuck, fx, fy, normal, vx, vy, self.stick_speed, self.stribeck_speed)
+        anchor = self._anchor
         if state.stuck:
             if not self.stuck:
-                self._anchor[3] = sole[0]
-                self._anchor[4] = sole[1]
+                self._anchor_at_contact(point)
                 self._active[self.eq] = 1
-            self._anchor[5] = sole[2]
+            # follow the anchor point in z: the stick holds x and y only
+            r = self._body_mat
+            anchor[5] = self._body_pos[2] + r[6] * anchor[0] + r[7] * anchor[1] + r[8] * anchor[2]
             self._friction[0] = MIN_FRICTION
         else:
             if self.stuck:

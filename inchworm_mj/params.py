@@ -126,6 +126,7 @@ class SpringParams:
     stress_coeff_austenite_pa_k: float = _positive()
     stress_coeff_martensite_pa_k: float = _positive()
     max_temp_k: float = _positive()
+    damping_n_s_m: float = _nonneg()
     kinetics: str = "tanaka"
     force_law: str = "spring"
     paper_preset: str = "6mm_contraction"
@@ -182,6 +183,7 @@ class ContactParams:
     contact_timeconst_s: float = _positive()
     stick_timeconst_s: float = _positive()
     stick_speed_m_s: float = _positive()
+    stribeck_speed_m_s: float = _positive()
     noslip_iterations: int = _nonneg()
 
     def __post_init__(self) -> None:

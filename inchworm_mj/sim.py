@@ -97,13 +97,11 @@ class Simulation:
         self._actuator = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "sma")
         self._act_adr = int(m.actuator_actadr[self._actuator])
         self._root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
-        stick_speed = params.contact.stick_speed_m_s
-        self._feet = [StickSlipFoot(m, self.data, "rear", params.surface.rear, stick_speed),
-                      StickSlipFoot(m, self.data, "front", params.surface.front, stick_speed)]
-        self.data.act[self._act_adr] = params.thermal.ambient_k
-        self.data.act[self._act_adr + 1] = INITIAL_MARTENSITE
-        self._act_end = self._act_adr + self.sma.state_size  # kinetic fronts (and the embedded sleeve's T)
-        self.data.act[self._act_adr + 2:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)[2:]
+        c = params.contact
+        self._feet = [StickSlipFoot(m, self.data, name, foot, c.stick_speed_m_s, c.stribeck_speed_m_s)
+                      for name, foot in (("rear", params.surface.rear), ("front", params.surface.front))]
+        self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
+        self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
         self._t0 = 0.0
         self._driving = False  # heater off while settling
         mujoco.mj_forward(m, self.data)
@@ -112,6 +110,7 @@ class Simulation:
         self._act, self._ctrl = self.data.act, self.data.ctrl
         self._length, self._velocity = self.data.actuator_length, self.data.actuator_velocity
         self._bias = m.actuator_biasprm[self._actuator]
+        self._bias[2] = -params.spring.damping_n_s_m  # force -= c dL/dt while taut (implicit in implicitfast)
         mujoco.set_mjcb_control(_control)
         _ACTIVE[self.data._address] = self
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
@@ -193,13 +192,13 @@ class Simulation:
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(np.isfinite(d.qvel)):
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (non-finite accelerations); "
-                f"reduce contact.timestep_s (now {self._dt} s; 0.002 is stable) and keep the "
+                f"reduce contact.timestep_s (now {self._dt} s; the default 0.001 is converged) and keep the "
                 f"contact.*_timeconst_s at least twice the timestep")
         speed = float(np.max(np.abs(d.qvel[:3])))
         if speed > MAX_SPEED_M_S:
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (robot speed {speed:.1f} m/s); "
-                f"reduce contact.timestep_s (now {self._dt} s; 0.002 is stable) or check the spring "
+                f"reduce contact.timestep_s (now {self._dt} s; the default 0.001 is converged) or check the spring "
                 f"and body stiffness ([spring] shear moduli, body.young_pa)")
         if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
             raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")

@@ -42,7 +42,8 @@ class FootBlock:
         self.model = build_block_spec(params).compile()
         self.data = mujoco.MjData(self.model)
         friction = params.surface.rear if foot == "rear" else params.surface.front
-        self.foot = StickSlipFoot(self.model, self.data, "rear", friction, params.contact.stick_speed_m_s)
+        self.foot = StickSlipFoot(self.model, self.data, "rear", friction, params.contact.stick_speed_m_s,
+                                  params.contact.stribeck_speed_m_s)
         self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
         mujoco.mj_forward(self.model, self.data)

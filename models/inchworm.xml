@@ -58,7 +58,5 @@
   <sensor>
     <touch name="rear_normal" site="rear_sole"/>
     <touch name="front_normal" site="front_sole"/>
-    <framelinvel name="rear_vel" objtype="site" objname="rear_sole"/>
-    <framelinvel name="front_vel" objtype="site" objname="front_sole"/>
   </sensor>
 </mujoco>

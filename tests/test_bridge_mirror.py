@@ -177,7 +177,9 @@ def test_a_lost_link_ends_with_output_off():
         assert not run.is_alive()
     result = results[0]
     assert latency_s <= 0.5 + SLACK_S and emu.board.fault == FaultCode.WATCHDOG
-    assert result.error and "no answer" in result.error and not result.output_off_confirmed
+    # the link is found dead by a missing answer or by the dropped socket, whichever comes first
+    assert result.error and ("no answer" in result.error or "not connected" in result.error)
+    assert not result.output_off_confirmed
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])

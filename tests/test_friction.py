@@ -6,11 +6,12 @@ import math
 
 import pytest
 
-from inchworm_mj.friction import directional_coefficient, next_state
+from inchworm_mj.friction import directional_coefficient, next_state, sliding_coefficient
 from inchworm_mj.params import FootFriction, load_params
 from inchworm_mj.tribometer import DIRECTIONS, creep_speed, ramp
 
 FOOT = FootFriction(static=(0.6, 1.5, 1.0), kinetic=(0.5, 1.2, 0.8))
+STICK, STRIBECK = 2e-5, 1e-3  # m/s
 
 
 def test_coefficient_by_direction() -> None:
@@ -25,19 +26,26 @@ def test_coefficient_by_direction() -> None:
 def test_stuck_foot_breaks_away_in_the_direction_it_is_pushed() -> None:
     n = 0.04
     # held by a backward force (pushed forward): the forward static limit 0.6 N applies
-    assert next_state(FOOT, True, -0.023, 0.0, n, 0.0, 0.0, 2e-5).stuck
-    broke = next_state(FOOT, True, -0.025, 0.0, n, 0.0, 0.0, 2e-5)
-    assert not broke.stuck and broke.kinetic_mu == 0.5
+    assert next_state(FOOT, True, -0.023, 0.0, n, 0.0, 0.0, STICK, STRIBECK).stuck
+    broke = next_state(FOOT, True, -0.025, 0.0, n, 0.0, 0.0, STICK, STRIBECK)
+    assert not broke.stuck and broke.kinetic_mu == 0.6  # Stribeck: static at zero speed
     # held by a forward force (pushed backward): 1.5 N applies
-    assert next_state(FOOT, True, 0.059, 0.0, n, 0.0, 0.0, 2e-5).stuck
-    assert not next_state(FOOT, True, 0.061, 0.0, n, 0.0, 0.0, 2e-5).stuck
+    assert next_state(FOOT, True, 0.059, 0.0, n, 0.0, 0.0, STICK, STRIBECK).stuck
+    assert not next_state(FOOT, True, 0.061, 0.0, n, 0.0, 0.0, STICK, STRIBECK).stuck
+
+
+def test_stribeck_curve_falls_from_static_to_kinetic() -> None:
+    mus = [sliding_coefficient(FOOT, 1.0, 0.0, v, STRIBECK) for v in (0.0, 0.5e-3, 1e-3, 3e-3)]
+    assert mus[0] == 0.6 and mus[-1] == pytest.approx(0.5, abs=1e-4)
+    assert mus == sorted(mus, reverse=True)
+    assert mus[2] == pytest.approx(0.5 + 0.1 / math.e)
 
 
 def test_lifted_foot_does_not_stick_and_slow_foot_sticks() -> None:
-    assert not next_state(FOOT, True, 0.0, 0.0, 0.0, 0.0, 0.0, 2e-5).stuck
-    assert next_state(FOOT, False, 0.0, 0.0, 0.04, 1e-5, 0.0, 2e-5).stuck
-    sliding = next_state(FOOT, False, 0.0, 0.0, 0.04, -1e-3, 0.0, 2e-5)
-    assert not sliding.stuck and sliding.kinetic_mu == 1.2
+    assert not next_state(FOOT, True, 0.0, 0.0, 0.0, 0.0, 0.0, STICK, STRIBECK).stuck
+    assert next_state(FOOT, False, 0.0, 0.0, 0.04, 1e-5, 0.0, STICK, STRIBECK).stuck
+    sliding = next_state(FOOT, False, 0.0, 0.0, 0.04, -0.01, 0.0, STICK, STRIBECK)
+    assert not sliding.stuck and sliding.kinetic_mu == pytest.approx(1.2)
 
 
 @pytest.mark.parametrize("direction", list(DIRECTIONS))

@@ -37,14 +37,14 @@ def test_robot_held_hot_stays_put() -> None:
 
 
 def test_stage_kinematics_follow_table_1() -> None:
-    """Heating: rear foot forward, front foot slightly back, little net crawl; cooling: the crawl."""
+    """Heating: rear foot forward, front foot holds (on sandpaper it pivots a little about its edge)."""
     p = load_params(overrides={"run": {"cycles": 1}})
     r = simulate(p)
     t, com = r.trajectory.array("t_s"), r.trajectory.array("com_x_m")
     rear, front = r.trajectory.array("rear_x_m"), r.trajectory.array("front_x_m")
     on = int(np.searchsorted(t, p.run.duty * p.run.period_s))
     assert rear[on] - rear[0] > 5e-3  # rear foot pulled forward
-    assert -3e-3 < front[on] - front[0] < 0.0  # front foot slightly backward
+    assert abs(front[on] - front[0]) < 1e-3  # front foot held
     assert front[-1] - front[on] > 5e-3  # front foot pushed forward while cooling
     heat_crawl, cool_crawl = com[on] - com[0], com[-1] - com[on]
     assert cool_crawl > 0 and heat_crawl > 0
@@ -54,8 +54,8 @@ def test_stage_kinematics_follow_table_1() -> None:
 
 
 def test_blow_up_is_reported_with_the_parameter_to_change() -> None:
-    p = load_params(overrides={"contact": {"timestep_s": 0.008, "contact_timeconst_s": 0.016,
-                                           "stick_timeconst_s": 0.016},
+    p = load_params(overrides={"contact": {"timestep_s": 0.01, "contact_timeconst_s": 0.02,
+                                           "stick_timeconst_s": 0.02},
                                "run": {"cycles": 1, "period_s": 60.0, "duty": 0.5}})
     with pytest.raises(SimulationError, match="timestep_s"):
         simulate(p)

@@ -142,9 +142,10 @@ def run_optimize(args: argparse.Namespace) -> int:
     base = settings.baseline
     start = (args.current if args.current is not None else base[0], args.duty if args.duty is not None else base[1],
              args.period if args.period is not None else base[2])
-    variants = [] if args.no_variants else [v for v in settings.variants if not _is_identity(v)]
-    # budget: main search + per variant (paper gait + search); the baseline if the start differs
-    total = evaluations + (start != base) + sum(settings.variant_evaluations + 1 for _ in variants)
+    variants = () if args.no_variants else settings.variants
+    searched = [v for v in variants if not _is_identity(v)]
+    # budget: main search, the baseline if the start differs, per variant its paper gait + search
+    total = evaluations + (start != base) + len(searched) * (settings.variant_evaluations + 1)
     bar = Progress("optimize-gait (simulations)", not args.quiet)
     done = 0
 
@@ -164,18 +165,22 @@ def run_optimize(args: argparse.Namespace) -> int:
               "baseline": baseline.record()}
     if start != base:
         record["start"] = search.start.record()
-    rows = [_row("as_modelled", "as modelled (params.toml)", baseline, search)]
+    best_start = (search.best.current_a, search.best.duty, search.best.period_s)
+    rows = []
     for v in variants:
+        if _is_identity(v):  # the main search already is this variant
+            rows.append(_row(v.name, v.description, baseline, search))
+            continue
         vp = variant_params(params, v)
         paper = evaluate(vp, *base)
         tick()
         rows.append(_row(v.name, v.description, paper,
-                         optimize(vp, max_temp_c, settings, (search.best.current_a, search.best.duty,
-                                                             search.best.period_s), settings.variant_evaluations, tick)))
+                         optimize(vp, max_temp_c, settings, best_start, settings.variant_evaluations, tick)))
     bar(max(total, done), max(total, done))
     record["variants"] = [dict(zip(VARIANT_COLUMNS, r)) for r in rows]
     outputs.write_json(args.out / "gait.json", record)
-    outputs.write_csv(args.out / "variants.csv", VARIANT_COLUMNS, rows)
+    if rows:
+        outputs.write_csv(args.out / "variants.csv", VARIANT_COLUMNS, rows)
     _print(record, rows, args)
     return 0
 
@@ -192,6 +197,9 @@ def _print(record: dict, rows: list, args: argparse.Namespace) -> None:
           f"{_num(record['energy_j_per_mm'], '.1f')} J/mm")
     print(f"paper's gait: {b['current_a']:g} A, duty {b['duty']:g}, period {b['period_s']:g} s: "
           f"{b['speed_mm_s']:.4f} mm/s, peak {b['max_sma_temp_c']:.1f} C, {_num(b['energy_j_per_mm'], '.1f')} J/mm")
+    if not rows:
+        print(f"-> {args.out / 'gait.json'}")
+        return
     print(f"{'variant':<30} {'paper gait mm/s':>15} {'best mm/s':>10} {'A':>5} {'duty':>6} {'period s':>9} "
           f"{'peak C':>7} {'J/mm':>7}")
     for r in rows:

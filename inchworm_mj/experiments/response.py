@@ -171,20 +171,18 @@ def run_response(args: argparse.Namespace) -> int:
                                                              else settings.response.step_m * MM)
     if not amplitude_mm > 0:
         raise ConfigError(f"{'--sine' if args.sine is not None else '--step'}: got {amplitude_mm:g}; allowed: mm > 0")
-    amplitude_m = amplitude_mm / MM
+    summary: dict = {"test": "sine" if args.sine is not None else "step",
+                     "loop": "open" if args.open_loop else "closed", "amplitude_mm": amplitude_mm}
     if args.sine is not None:
-        period_s = params.run.period_s
-        reference, rise_s = quarter_sine_reference(amplitude_m, period_s), period_s / 4
+        period_s = summary["period_s"] = params.run.period_s
+        reference, rise_s = quarter_sine_reference(amplitude_mm / MM, period_s), period_s / 4
         label = f"quarter-period sine {amplitude_mm:g} mm, period {period_s:g} s"
     else:
-        reference, rise_s = step_reference(amplitude_m), 0.0
+        reference, rise_s = step_reference(amplitude_mm / MM), 0.0
         label = f"step {amplitude_mm:g} mm"
     horizon_s = args.horizon if args.horizon is not None else rise_s + settings.response.hold_s
     if not horizon_s > 0:
         raise ConfigError(f"--horizon: got {horizon_s:g}; allowed: s > 0")
-    quiet = args.quiet
-    summary: dict = {"test": "sine" if args.sine is not None else "step",
-                     "loop": "open" if args.open_loop else "closed", "amplitude_mm": amplitude_mm}
     if args.open_loop:
         controller = None
         summary["step_current_a"] = params.run.current_a
@@ -193,17 +191,15 @@ def run_response(args: argparse.Namespace) -> int:
         if args.gains is not None:
             gains = gains_from_file(args.gains)
         else:
-            tuning = tune(params, settings, Progress("tune-pid (open-loop step)", not quiet))
+            tuning = tune(params, settings, Progress("tune-pid (open-loop step)", not args.quiet))
             outputs.write_json(args.out / "pid.json", tuning_record(tuning, settings))
             gains = tuning.gains
         controller = DisplacementController(gains, settings.pid, params.run.current_a, params.spring.max_temp_k)
         summary.update(actuator=settings.pid.mode, max_current_a=params.run.current_a,
                        kp_a_per_mm=gains.kp_a_m / MM, ki_a_per_mm_s=gains.ki_a_ms / MM, kd_a_s_per_mm=gains.kd_a_s_m / MM)
         label = f"{label}, PID ({settings.pid.mode}, max {params.run.current_a:g} A)"
-    if args.sine is not None:
-        summary["period_s"] = params.run.period_s
     resp = track(params, reference, horizon_s, settings.pid.control_period_s, controller,
-                 Progress(f"response ({summary['loop']} loop)", not quiet))
+                 Progress(f"response ({summary['loop']} loop)", not args.quiet))
     summary.update(surface=params.surface.name, horizon_s=horizon_s, **response_summary(resp, params, settings))
     write_response(args.out, resp, label)
     outputs.write_json(args.out / "summary.json", summary)
