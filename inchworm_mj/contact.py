@@ -19,6 +19,7 @@ from inchworm_mj.params import FootFriction
 
 MIN_FRICTION = 1e-5  # MuJoCo's smallest contact friction (mjMINMU)
 ROLL_SHIFT_M = 1e-3  # a stuck foot's contact centroid moving this far across its sole means it tipped
+ROLL_CHECK_STEPS = 10  # how often (steps) a stuck foot checks whether it tipped: tipping takes seconds
 
 
 class StickSlipFoot:
@@ -37,6 +38,7 @@ class StickSlipFoot:
         self.stribeck_speed = stribeck_speed_m_s
         self.stuck = False
         self.hold_force = (0.0, 0.0)
+        self._steps_stuck = 0
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
         self.eq = idx(mujoco.mjtObj.mjOBJ_EQUALITY, "stick")
@@ -58,8 +60,8 @@ class StickSlipFoot:
         A tilted foot touches with an edge: that edge, not the sole centre, is where it sticks or slips.
         """
         con = d.contact
-        mine = (con.geom[:, 0] == self.geom) | (con.geom[:, 1] == self.geom)
-        return con.pos[mine].mean(axis=0) if mine.any() else self._sole.copy()
+        mine = np.flatnonzero(con.geom == self.geom) >> 1  # contact rows that involve this foot
+        return con.pos[mine].sum(axis=0) / len(mine) if len(mine) else self._sole.copy()
 
     def slip_velocity(self, d: mujoco.MjData, point: np.ndarray) -> tuple[float, float]:
         """Horizontal velocity (m/s) of the foot's material point at ``point``: v + w x r."""
@@ -103,7 +105,9 @@ class StickSlipFoot:
             fx, fy = float(efc[row]), float(efc[row + 1])
             row += 3
             vx = vy = 0.0
-            self._follow_rolling(d)
+            self._steps_stuck += 1
+            if self._steps_stuck % ROLL_CHECK_STEPS == 0:
+                self._follow_rolling(d)
         else:
             fx = fy = 0.0
             point = self.contact_point(d)
