@@ -2,11 +2,12 @@
 
 The decision is :func:`inchworm_mj.friction.next_state` (pure). This class reads what it needs
 from the last constraint solve and applies the decision to the model before the next step:
-a stuck foot gets its stick constraint (a soft ``connect`` to the stick point, re-anchored in
-z every step so that it holds x and y only) and a frictionless contact; a sliding foot loses
-the constraint and its contact gets the kinetic coefficient of its sliding direction (written
-to the foot geom, which has contact priority, so collision detection copies it into each of
-the foot's contacts before the constraint solve).
+a stuck foot gets its stick constraint (a soft ``connect`` at the centroid of its contacts,
+fixed in the foot, re-anchored in z every step so that it holds x and y only) and a
+frictionless contact; a sliding foot loses the constraint and its contact gets the Stribeck
+coefficient of its sliding direction at the speed of its contact point (written to the foot
+geom, which has contact priority, so collision detection copies it into each of the foot's
+contacts before the constraint solve).
 """
 
 from __future__ import annotations

@@ -2,9 +2,10 @@
 
 Per step:
 1. each foot's stick/slip state is updated from the last constraint solve (stick-constraint
-   force, touch-sensor normal load, sole velocity) by :func:`inchworm_mj.friction.next_state`;
-   a stuck foot gets its stick constraint (a soft ``connect`` to its stick point, free in z)
-   and a frictionless contact, a sliding foot the kinetic coefficient of its sliding direction
+   force, touch-sensor normal load, velocity at the contact) by
+   :class:`inchworm_mj.contact.StickSlipFoot` with :func:`inchworm_mj.friction.next_state`;
+   a stuck foot gets its stick constraint (a soft ``connect`` at its contact, free in z) and a
+   frictionless contact, a sliding foot the (Stribeck) coefficient of its sliding direction
    (written to the foot geom, which has contact priority, so collision detection copies it
    into each of the foot's contacts before the constraint solve);
 2. the drive sets the heater current;
@@ -12,8 +13,8 @@ Per step:
    is advanced by :meth:`SmaModel.step` (an exact discrete update; MuJoCo's own act_dot stays 0),
    and the force law at the new state, affine in the tendon length L (the spring law
    tension = k(xi) (L - L_A - xi delta_L) exactly, eq. 7 as its tangent at the current L), is
-   written into the actuator's affine bias; ``forcerange`` clamps it to tension (connectors
-   cannot push).
+   written into the actuator's affine bias together with the spring's damping;
+   ``forcerange`` clamps it to tension (connectors cannot push, a slack spring does not damp).
 All of this runs in one Python callback, ``mjcb_control``, which MuJoCo calls inside
 ``mj_step`` after collision detection and before actuation and the constraint solve: one
 crossing from C to Python per step instead of three (act_dyn, act_bias, and a stepping loop).
@@ -150,9 +151,6 @@ class Simulation:
     @property
     def com_x_m(self) -> float:
         return float(self.data.subtree_com[self._root, 0])
-
-    def stuck(self, which: int) -> bool:
-        return self._feet[which].stuck
 
     def sample(self) -> tuple[float, ...]:
         """One trajectory row (order of :attr:`Trajectory.names`)."""
