@@ -38,7 +38,6 @@ class StickSlipFoot:
         self.stick_speed = stick_speed_m_s
         self.stribeck_speed = stribeck_speed_m_s
         self.stuck = False
-        self.hold_force = (0.0, 0.0)
         self._steps_stuck = 0
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
@@ -90,10 +89,6 @@ class StickSlipFoot:
         self._anchor[0:3] = rot.T @ (point - self._body_pos)
         self._anchor[3:6] = point
 
-    def normal_force(self, d: mujoco.MjData) -> float:
-        """Normal load on the sole (N), from the touch sensor."""
-        return float(d.sensordata[self.normal_adr])
-
     def update(self, d: mujoco.MjData, row: int) -> int:
         """Decide stick/slip from the last solve; ``row`` is this foot's first efc row if stuck.
 
@@ -113,17 +108,16 @@ class StickSlipFoot:
             fx = fy = 0.0
             point = self.contact_point(d)
             vx, vy = self.slip_velocity(d, point)
-        self.hold_force = (fx, fy)
         state = next_state(self.friction, self.stuck, fx, fy, normal, vx, vy, self.stick_speed, self.stribeck_speed)
         anchor = self._anchor
         if state.stuck:
             if not self.stuck:
                 self._anchor_at_contact(point)
                 self._active[self.eq] = 1
+                self._friction[0] = MIN_FRICTION
             # follow the anchor point in z: the stick holds x and y only
             r = self._body_mat
             anchor[5] = self._body_pos[2] + r[6] * anchor[0] + r[7] * anchor[1] + r[8] * anchor[2]
-            self._friction[0] = MIN_FRICTION
         else:
             if self.stuck:
                 self._active[self.eq] = 0

@@ -127,9 +127,9 @@ class SpringParams:
     stress_coeff_martensite_pa_k: float = _positive()
     max_temp_k: float = _positive()
     damping_n_s_m: float = _nonneg()
-    kinetics: str = "tanaka"
-    force_law: str = "spring"
-    paper_preset: str = "6mm_contraction"
+    kinetics: str
+    force_law: str
+    paper_preset: str
     paper_coefficients: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
@@ -157,15 +157,15 @@ class ThermalParams:
     ambient_k: float = _positive()
     convection_w_m2k: float = _nonneg()
     emissivity: float = _nonneg()
-    latent_heat: bool = True
-    phase_change: bool = True
-    assembly: str = "external"
-    silicone_conductivity_w_mk: float = _positive(default=0.25)
-    silicone_density_kg_m3: float = _positive(default=1070.0)
-    silicone_specific_heat_j_kgk: float = _positive(default=1300.0)
-    silicone_diameter_m: float = _positive(default=0.010)
-    silicone_convection_w_m2k: float = _nonneg(default=10.0)
-    silicone_emissivity: float = _nonneg(default=0.9)
+    latent_heat: bool
+    phase_change: bool
+    assembly: str
+    silicone_conductivity_w_mk: float = _positive()
+    silicone_density_kg_m3: float = _positive()
+    silicone_specific_heat_j_kgk: float = _positive()
+    silicone_diameter_m: float = _positive()
+    silicone_convection_w_m2k: float = _nonneg()
+    silicone_emissivity: float = _nonneg()
 
     def __post_init__(self) -> None:
         _check_rules(self, "thermal")
@@ -194,13 +194,13 @@ class ContactParams:
 class RunParams:
     """What to run: surface name, square-wave drive (A, s), length and sampling."""
 
-    surface: str = "sandpaper"
-    current_a: float = _nonneg(default=4.0)
-    duty: float = _fraction(default=0.25)
-    period_s: float = _positive(default=240.0)
-    cycles: int = _positive(default=3)
-    settle_s: float = _nonneg(default=1.0)
-    record_hz: float = _positive(default=10.0)
+    surface: str
+    current_a: float = _nonneg()
+    duty: float = _fraction()
+    period_s: float = _positive()
+    cycles: int = _positive()
+    settle_s: float = _nonneg()
+    record_hz: float = _positive()
 
     def __post_init__(self) -> None:
         _check_rules(self, "run")
@@ -226,6 +226,10 @@ class Surface:
     description: str = ""
     rgb: tuple[float, float, float] = (0.6, 0.5, 0.4)
     source: str = ""
+
+    def foot(self, which: str) -> FootFriction:
+        """The coefficients of the ``"rear"`` or ``"front"`` foot."""
+        return {"rear": self.rear, "front": self.front}[which]
 
 
 @dataclass(frozen=True)

@@ -99,8 +99,8 @@ class Simulation:
         self._act_adr = int(m.actuator_actadr[self._actuator])
         self._root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         c = params.contact
-        self._feet = [StickSlipFoot(m, self.data, name, foot, c.stick_speed_m_s, c.stribeck_speed_m_s)
-                      for name, foot in (("rear", params.surface.rear), ("front", params.surface.front))]
+        self._feet = [StickSlipFoot(m, self.data, name, params.surface.foot(name), c.stick_speed_m_s,
+                                    c.stribeck_speed_m_s) for name in ("rear", "front")]
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
         self._t0 = 0.0

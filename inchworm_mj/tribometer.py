@@ -41,14 +41,18 @@ class FootBlock:
     def __init__(self, params: Params, foot: str = "rear", settle_s: float = 0.5) -> None:
         self.model = build_block_spec(params).compile()
         self.data = mujoco.MjData(self.model)
-        friction = params.surface.rear if foot == "rear" else params.surface.front
-        self.foot = StickSlipFoot(self.model, self.data, "rear", friction, params.contact.stick_speed_m_s,
+        self.friction = params.surface.foot(foot)
+        self.foot = StickSlipFoot(self.model, self.data, "rear", self.friction, params.contact.stick_speed_m_s,
                                   params.contact.stribeck_speed_m_s)
         self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
         mujoco.mj_forward(self.model, self.data)
         self.run(settle_s, lambda t: 0.0, (1.0, 0.0))
         self.origin = self.position()
+
+    def static_limit_n(self, direction: str) -> float:
+        """mu_s N (N) for sliding in ``direction`` (a key of :data:`DIRECTIONS`)."""
+        return self.friction.static[list(DIRECTIONS).index(direction)] * self.weight_n
 
     def position(self) -> np.ndarray:
         """Sole-centre position in the plane (m)."""
@@ -79,14 +83,12 @@ class FootBlock:
 
 def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | None = None,
          record_hz: float = 500.0) -> RampResult:
-    """Pull with a force rising at ``rate_n_s`` (default: 2 x the static limit in 10 s) until it slides."""
+    """Pull with a force rising at ``rate_n_s`` (default: the static limit in 5 s) until it slides 2 mm."""
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: got {direction!r}; allowed: {', '.join(DIRECTIONS)}")
     block = FootBlock(params, foot)
     u = DIRECTIONS[direction]
-    coeffs = (params.surface.rear if foot == "rear" else params.surface.front)
-    index = ("forward", "backward", "sideways").index(direction)
-    limit = coeffs.static[index] * block.weight_n
+    limit = block.static_limit_n(direction)
     rate = rate_n_s or limit / 5.0
     every = max(1, int(round(1.0 / (record_hz * block.model.opt.timestep))))
     rows: list[tuple[float, float, float]] = []
@@ -113,8 +115,7 @@ def creep_speed(params: Params, direction: str, load_fraction: float = 0.5, dura
     """Mean speed (m/s) of the block held by ``load_fraction`` of its static limit for ``duration_s``."""
     block = FootBlock(params, foot)
     u = DIRECTIONS[direction]
-    coeffs = (params.surface.rear if foot == "rear" else params.surface.front)
-    force = load_fraction * coeffs.static[("forward", "backward", "sideways").index(direction)] * block.weight_n
+    force = load_fraction * block.static_limit_n(direction)
     block.run(1.0, lambda t: force * min(1.0, t), u)  # load it, let the elastic offset settle
     start = block.position()
     block.run(duration_s, lambda t: force, u)

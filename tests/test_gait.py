@@ -1,8 +1,9 @@
 """What the model must reproduce: the paper's crawl on sandpaper and the ordering of surfaces.
 
-The one calibrated parameter (spring.installed_length_m) was fitted to the 8.1 mm/cycle on
-sandpaper; the ordering of the surfaces and the other speeds are predictions
-(docs/calibration.md). Three cycles each, as in the default run.
+The sandpaper number is a regression pin, not a check: spring.installed_length_m was fitted to
+it. The ordering follows from the backward friction of each surface against the load the
+holding foot must bear (docs/calibration.md says how far that is a prediction). Three cycles
+each, as in the default run.
 """
 
 from __future__ import annotations

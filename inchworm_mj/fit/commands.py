@@ -23,7 +23,7 @@ def run_tribometer(args: argparse.Namespace) -> int:
     from inchworm_mj.cli import params_from_args
 
     params = params_from_args(args)
-    coeffs = params.surface.rear if args.foot == "rear" else params.surface.front
+    coeffs = params.surface.foot(args.foot)
     progress = Progress(f"tribometer {params.surface.name} ({args.foot} foot)", not args.quiet)
     rows, ramps = [], []
     for i, direction in enumerate(DIRECTIONS):
