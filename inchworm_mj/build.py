@@ -129,7 +129,7 @@ def build_block_spec(p: Params) -> mujoco.MjSpec:
     spec.delete(spec.tendon("sma_spring"))
     spec.delete(spec.site("rear_anchor"))
     spec.delete(spec.equality("front_stick"))
-    spec.delete(spec.sensor("front_normal"))
+    spec.delete(spec.sensor("front_contact"))
     return spec
 
 

@@ -8,6 +8,17 @@ frictionless contact; a sliding foot loses the constraint and its contact gets t
 coefficient of its sliding direction at the speed of its contact point (written to the foot
 geom, which has contact priority, so collision detection copies it into each of the foot's
 contacts before the constraint solve).
+
+A sliding foot needs hard contact friction: MuJoCo's is soft, and inside the friction cone it
+acts as a damper (about 18 N s/m here), so a foot pushed by less than mu N would creep at
+~1 mm/s instead of stopping, and never fall below the re-stick speed. The noslip pass
+(``contact.noslip_iterations``) removes that creep, so a sliding foot obeys Coulomb's law and
+sticks again when it stops.
+
+The decision reads the last step's solution: the hook runs after collision detection and
+before the solve, when ``efc_force`` still holds the last step's forces, in the last step's
+layout. That layout is recorded each step; when its size changed (a foot switched), the
+forces are not where they were and a stuck foot waits a step.
 """
 
 from __future__ import annotations
@@ -42,9 +53,11 @@ class StickSlipFoot:
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
         self.eq = idx(mujoco.mjtObj.mjOBJ_EQUALITY, "stick")
-        self.normal_adr = int(model.sensor_adr[idx(mujoco.mjtObj.mjOBJ_SENSOR, "normal")])
+        sensor = idx(mujoco.mjtObj.mjOBJ_SENSOR, "contact")
+        adr, dim = int(model.sensor_adr[sensor]), int(model.sensor_dim[sensor])
         # views into fixed mjModel/mjData buffers, made once (each attribute access builds a new view)
-        self._sensors = data.sensordata
+        # the last step's contact forces, a row [normal, tangent 1, tangent 2] per contact
+        self._contact_forces = data.sensordata[adr:adr + dim].reshape(-1, 3)
         self._sole = data.site_xpos[self.site]
         body = int(model.geom_bodyid[self.geom])
         self._model, self._body = model, body
@@ -53,6 +66,9 @@ class StickSlipFoot:
         self._anchor = model.eq_data[self.eq]
         self._active = data.eq_active
         self._friction = model.geom_friction[self.geom]
+        # this step's layout for the foot (its first stick row if stuck, else None; the number of
+        # constraint rows), read at the next step, when efc_force holds this step's solution
+        self._solve: tuple[int | None, int] | None = None
 
     def contact_point(self, d: mujoco.MjData) -> np.ndarray:
         """Centroid of the foot's contact points (the sole centre if it has none), world frame (m).
@@ -62,6 +78,10 @@ class StickSlipFoot:
         con = d.contact
         mine = np.flatnonzero(con.geom == self.geom) >> 1  # contact rows that involve this foot
         return con.pos[mine].sum(axis=0) / len(mine) if len(mine) else self._sole.copy()
+
+    def normal_force(self) -> float:
+        """The foot's normal load in the last step (N)."""
+        return float(self._contact_forces[:, 0].sum())
 
     def slip_velocity(self, d: mujoco.MjData, point: np.ndarray) -> tuple[float, float]:
         """Horizontal velocity (m/s) of the foot's material point at ``point``: v + w x r."""
@@ -90,16 +110,24 @@ class StickSlipFoot:
         self._anchor[3:6] = point
 
     def update(self, d: mujoco.MjData, row: int) -> int:
-        """Decide stick/slip from the last solve; ``row`` is this foot's first efc row if stuck.
+        """Decide stick/slip from the last solve, for the next step.
 
-        Returns the efc row after this foot's rows (stick rows come first, in equality order).
+        Runs after collision detection and before the solve, so ``efc_force`` still holds the last
+        step's solution, laid out as recorded then. ``row``: this foot's first efc row in this
+        step's layout if its stick constraint is in it (stick rows come first, in equality order).
+        Returns the row after this foot's.
         """
-        normal = float(self._sensors[self.normal_adr])
-        point = None
-        if self.stuck:
+        last, held = self._solve, self.stuck
+        self._solve = (row if held else None, d.nefc)
+        after = row + 3 if held else row
+        if last is None or (last[0] is not None) != held or (held and last[1] != d.nefc):
+            if held:  # nothing to read this step (just stuck, or the other foot switched): stay stuck
+                self._follow_anchor_z()
+            return after
+        normal = self.normal_force()
+        if held:
             efc = d.efc_force
-            fx, fy = float(efc[row]), float(efc[row + 1])
-            row += 3
+            fx, fy = float(efc[last[0]]), float(efc[last[0] + 1])
             vx = vy = 0.0
             self._steps_stuck += 1
             if self._steps_stuck % ROLL_CHECK_STEPS == 0:
@@ -108,19 +136,21 @@ class StickSlipFoot:
             fx = fy = 0.0
             point = self.contact_point(d)
             vx, vy = self.slip_velocity(d, point)
-        state = next_state(self.friction, self.stuck, fx, fy, normal, vx, vy, self.stick_speed, self.stribeck_speed)
-        anchor = self._anchor
+        state = next_state(self.friction, held, fx, fy, normal, vx, vy, self.stick_speed, self.stribeck_speed)
         if state.stuck:
-            if not self.stuck:
+            if not held:
                 self._anchor_at_contact(point)
                 self._active[self.eq] = 1
                 self._friction[0] = MIN_FRICTION
-            # follow the anchor point in z: the stick holds x and y only
-            r = self._body_mat
-            anchor[5] = self._body_pos[2] + r[6] * anchor[0] + r[7] * anchor[1] + r[8] * anchor[2]
+            self._follow_anchor_z()
         else:
-            if self.stuck:
+            if held:
                 self._active[self.eq] = 0
             self._friction[0] = state.kinetic_mu
         self.stuck = state.stuck
-        return row
+        return after
+
+    def _follow_anchor_z(self) -> None:
+        """Keep the world anchor at the stick point's height: the stick holds x and y only."""
+        a, r = self._anchor, self._body_mat
+        a[5] = self._body_pos[2] + r[6] * a[0] + r[7] * a[1] + r[8] * a[2]

@@ -7,10 +7,11 @@ sideways value, so any direction gets a well-defined limit.
 
 Each foot is either *stuck* (held at its stick point by a constraint that supplies whatever
 tangential force is needed) or *sliding* (Coulomb friction with the coefficient of the sliding
-direction, falling from static to kinetic with speed along a Stribeck curve). A stuck foot breaks away when the force needed to hold it exceeds the
-static limit for the direction it would slide in, which is opposite to the holding force (its
-velocity is ~0 and carries no direction); a sliding foot sticks again once its speed falls
-below a small threshold.
+direction, falling from static to kinetic with speed along a Stribeck curve). A stuck foot
+breaks away when the force needed to hold it exceeds the static limit for the direction it
+would slide in, which is opposite to the holding force (its velocity is ~0 and carries no
+direction); a sliding foot sticks again once its speed falls below a small threshold (its
+contact friction is hard, MuJoCo's noslip pass, so a foot pushed by less than mu N stops).
 """
 
 from __future__ import annotations

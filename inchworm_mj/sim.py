@@ -2,7 +2,7 @@
 
 Per step:
 1. each foot's stick/slip state is updated from the last constraint solve (stick-constraint
-   force, touch-sensor normal load, velocity at the contact) by
+   force, contact-sensor normal load, velocity at the contact) by
    :class:`inchworm_mj.contact.StickSlipFoot` with :func:`inchworm_mj.friction.next_state`;
    a stuck foot gets its stick constraint (a soft ``connect`` at its contact, free in z) and a
    frictionless contact, a sliding foot the (Stribeck) coefficient of its sliding direction

@@ -56,7 +56,9 @@
   </equality>
 
   <sensor>
-    <touch name="rear_normal" site="rear_sole"/>
-    <touch name="front_normal" site="front_sole"/>
+    <!-- each foot's contact forces [normal, tangential x2] in up to 4 contacts: a sole on a
+         plane has at most 4 (contact.py reads the normal load) -->
+    <contact name="rear_contact" geom1="rear_foot" num="4" data="force"/>
+    <contact name="front_contact" geom1="front_foot" num="4" data="force"/>
   </sensor>
 </mujoco>

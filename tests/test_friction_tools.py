@@ -82,23 +82,28 @@ def test_least_squares_recovers_known_coefficients_of_a_smooth_model() -> None:
     assert 9 < fit.evaluations <= 9 + 3 * friction.MAX_ITERATIONS
 
 
-def test_trace_fit_on_the_example_trace(tmp_path: Path) -> None:
-    """A trace the simulator makes with known coefficients, fitted through the command line.
+def test_trace_fit_recovers_the_ratio_on_the_example_trace(tmp_path: Path) -> None:
+    """The example trace (holding foot slips back), fitted through the command line.
 
-    The shipped ``example_trace.csv`` is this trace as made when it was committed; the test makes
-    it afresh so that it always matches the current model.
+    The trace pins the backward/forward ratio, not the level (see the next test), so the forward
+    coefficient is bounded to +-2.5 % as a drag test would give it, the backward one only by the
+    flat-silicone band of smooth surfaces. The shipped ``example_trace.csv`` is this trace as made
+    when it was committed; the test makes it afresh so that it always matches the current model.
     """
-    truth = friction.coefficients(load_surface("sandpaper", DATA / "example_surface.toml"))
+    truth = friction.coefficients(load_surface("smooth_example", DATA / "example_surface.toml"))
     params = load_params(DATA / "example_trace.toml", surface_file=DATA / "example_surface.toml")
     trace = friction.simulated_trace(params, 0.5)
     assert np.array_equal(friction.read_trace(DATA / "example_trace.csv").t_s, trace.t_s)
+    assert np.ptp(trace.front_x_m[: int(42 / 0.5)]) > 0.3e-3  # the front foot slips back while heated
     measured = tmp_path / "measured.csv"
     friction.write_trace(measured, trace)
     out = tmp_path / "fit"
     assert main(["tune-friction", "--trajectory", str(measured), "--config", str(DATA / "example_trace.toml"),
-                 "--grid", "3", "--workers", "2", "--quiet", "--out", str(out)]) == 0
+                 "--surface-file", str(DATA / "example_surface.toml"), "--forward-bounds", "0.78:0.82",
+                 "--backward-bounds", "0.7:1.0", "--grid", "3", "--workers", "2", "--quiet", "--out", str(out)]) == 0
     fit = json.loads((out / "fit.json").read_text())
-    assert friction.coefficients(load_surface("sandpaper", out / "surface.toml")) == (fit["forward"], fit["backward"])
+    written = friction.coefficients(load_surface("smooth_example", out / "surface.toml"))
+    assert written == pytest.approx((fit["forward"], fit["backward"]), rel=1e-12)
     assert (out / "fit.png").stat().st_size > 0
     rows = _rows(out / "trace_fit.csv")
     assert len(rows) == len(trace.t_s)
@@ -107,13 +112,27 @@ def test_trace_fit_on_the_example_trace(tmp_path: Path) -> None:
     diff = [cols[f"fitted_{w}_x_mm"] - cols[f"fitted_{w}_x_mm"][0] - cols[f"measured_{w}_x_mm"]
             + cols[f"measured_{w}_x_mm"][0] for w in ("rear", "front")]
     assert np.sqrt(np.mean(np.r_[diff[0], diff[1]] ** 2)) == pytest.approx(fit["residual"], abs=1e-3)
-    travel_mm = 1e3 * max(np.ptp(trace.rear_x_m), np.ptp(trace.front_x_m))
-    assert fit["residual"] < 0.2 * travel_mm  # it follows the trace (the grid's worst points are off by ~40 %)
-    err = [abs(fit["forward"] / truth[0] - 1), abs(fit["backward"] / truth[1] - 1)]
-    if max(err) > 0.05:
-        pytest.xfail(f"fitted ({fit['forward']:.3f}, {fit['backward']:.3f}) vs true {truth}: the trace follows "
-                     f"to {fit['residual']:.3f} mm RMS but does not pin the coefficients (docs/friction.md, "
-                     f"'What a trace can tell')")
+    assert fit["residual"] < 0.2  # mm, of a 6 mm stroke (slip events of ~0.1 mm come and go with 1 % changes)
+    assert fit["backward"] / fit["forward"] == pytest.approx(truth[1] / truth[0], rel=0.02)
+    assert fit["backward"] == pytest.approx(truth[1], rel=0.05)
+
+
+def test_a_trace_where_the_holding_foot_holds_barely_depends_on_friction() -> None:
+    """Why the level is not identifiable: Coulomb feet on sandpaper, both coefficients scaled by 0.8 and 1.2.
+
+    The stroke is set by the spring; friction only decides which foot slides, and with the
+    holding foot's limit 2.5 times the sliding foot's, that decision does not change.
+    """
+    base = load_params(overrides={"run": {"cycles": 1}})
+    f, b = friction.coefficients(base.surface)
+    outs = friction.run_serial([base.replace_run(surface=friction.with_coefficients(base.surface, f * k, b * k))
+                                for k in (1.0, 0.8, 1.2)], True)
+    t = np.arange(0.0, outs[0]["t_s"][-1], 0.5)
+    traces = [friction.trace_of(o, t) for o in outs]
+    feet = [np.r_[tr.rear_x_m - tr.rear_x_m[0], tr.front_x_m - tr.front_x_m[0]] for tr in traces]
+    travel = np.ptp(feet[0])
+    for other in feet[1:]:
+        assert np.sqrt(np.mean((other - feet[0]) ** 2)) < 0.01 * travel
 
 
 def test_tune_to_a_target_displacement(tmp_path: Path) -> None:

@@ -22,15 +22,25 @@ from inchworm_mj.sim import simulate
 COLUMNS = ("t_s", "mujoco_rear_mm", "mujoco_front_mm", "reduced_rear_mm", "reduced_front_mm")
 
 
-def symmetric_friction(p: Params) -> Params:
-    """The same surface with each foot's forward coefficients set to its backward ones."""
+def _columns(p: Params, order: tuple[int, int, int]) -> Params:
+    """The same surface with each foot's [forward, backward, sideways] columns taken in ``order``."""
 
-    def sym(f: FootFriction) -> FootFriction:
-        return FootFriction(static=(f.static[1], f.static[1], f.static[2]),
-                            kinetic=(f.kinetic[1], f.kinetic[1], f.kinetic[2]))
+    def pick(f: FootFriction) -> FootFriction:
+        return FootFriction(static=tuple(f.static[i] for i in order),  # type: ignore[arg-type]
+                            kinetic=tuple(f.kinetic[i] for i in order))  # type: ignore[arg-type]
 
     s = p.surface
-    return dataclasses.replace(p, surface=dataclasses.replace(s, rear=sym(s.rear), front=sym(s.front)))
+    return dataclasses.replace(p, surface=dataclasses.replace(s, rear=pick(s.rear), front=pick(s.front)))
+
+
+def symmetric_friction(p: Params) -> Params:
+    """The same surface with each foot's forward coefficients set to its backward ones."""
+    return _columns(p, (1, 1, 2))
+
+
+def mirrored_friction(p: Params) -> Params:
+    """The same surface with each foot's forward and backward coefficients swapped (bristles reversed)."""
+    return _columns(p, (1, 0, 2))
 
 
 def stages(t: np.ndarray, rear: np.ndarray, front: np.ndarray, heat_s: float) -> dict[str, float]:
