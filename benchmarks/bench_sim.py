@@ -14,7 +14,7 @@ import time
 
 import mujoco
 
-from inchworm_mj import sim as sim_module
+from inchworm_mj import hooks
 from inchworm_mj.params import load_params
 from inchworm_mj.sim import Simulation, simulate
 
@@ -43,7 +43,7 @@ def main() -> None:
             m, d = sim.model, sim.data
             bare = with_cb = 0.0
             for _ in range(args.repeats):
-                mujoco.set_mjcb_control(sim_module._control)
+                mujoco.set_mjcb_control(hooks._control)
                 with_cb = max(with_cb, timed_steps(m, d, args.steps))
                 mujoco.set_mjcb_control(None)
                 bare = max(bare, timed_steps(m, d, args.steps))

@@ -69,11 +69,16 @@ def output_options(default_out: str) -> argparse.ArgumentParser:
     return p
 
 
+def set_option_help(parser: argparse.ArgumentParser, flag: str, text: str) -> None:
+    """Reword a shared option's help where a command gives it its own meaning."""
+    for action in parser._actions:
+        if flag in action.option_strings:
+            action.help = text
+
+
 def params_from_args(args: argparse.Namespace, **run_overrides: object) -> Params:
     """Defaults < --config file < command-line flags."""
-    run = {"surface": getattr(args, "surface", None), "current_a": getattr(args, "current", None),
-           "duty": getattr(args, "duty", None), "period_s": getattr(args, "period", None),
-           "cycles": getattr(args, "cycles", None), **run_overrides}
+    run = {field: getattr(args, flag[2:], None) for field, flag in RUN_FLAGS.items()} | run_overrides
     try:
         sma = {"spring": {"kinetics": getattr(args, "kinetics", None), "force_law": getattr(args, "force_law", None)},
                "thermal": {"assembly": getattr(args, "assembly", None)}}

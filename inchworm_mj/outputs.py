@@ -11,9 +11,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Sequence
 
+from inchworm_mj.params import ZERO_C_IN_K
 from inchworm_mj.sim import Result
-
-ZERO_C_IN_K = 273.15
 
 # trajectory.csv columns: (column, SI source column, scale, offset)
 TRAJECTORY_COLUMNS = (
@@ -82,9 +81,20 @@ def write_trajectory(path: Path | str, result: Result) -> None:
     write_csv(path, [c[0] for c in TRAJECTORY_COLUMNS], trajectory_rows(result))
 
 
+def pyplot() -> Any:
+    """matplotlib.pyplot on the off-screen Agg backend (imported on first use: it is slow to import)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def save_figure(fig: Any, path: Path | str) -> None:
-    """Save a matplotlib figure atomically (format from the file ending)."""
+    """Save a matplotlib figure atomically (format from the file ending), then close it."""
     path = Path(path)
     buf = io.BytesIO()
     fig.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=120, bbox_inches="tight")
+    pyplot().close(fig)
     atomic_write_bytes(path, buf.getvalue())

@@ -13,7 +13,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from inchworm_mj.assets import models_dir
 from inchworm_mj.sma.force import PAPER_PRESETS
@@ -230,6 +230,13 @@ class Surface:
     def foot(self, which: str) -> FootFriction:
         """The coefficients of the ``"rear"`` or ``"front"`` foot."""
         return {"rear": self.rear, "front": self.front}[which]
+
+    def map_columns(self, fn: Callable[[tuple[float, float, float]], tuple[float, ...]]) -> "Surface":
+        """A copy with every coefficient triple (static and kinetic, both feet) replaced by ``fn(triple)``."""
+        def foot(f: FootFriction) -> FootFriction:
+            return FootFriction(static=fn(f.static), kinetic=fn(f.kinetic))  # type: ignore[arg-type]
+
+        return dataclasses.replace(self, rear=foot(self.rear), front=foot(self.front))
 
 
 @dataclass(frozen=True)

@@ -98,12 +98,14 @@ class TwoPoint:
         if abs(q) <= caps[foot] * self.normal_n or hi <= lo:
             return separation_m, -1
         target = math.copysign(kin[foot] * self.normal_n, q)
-        if (self.push(lo, temp_k, xi) - target) * (self.push(hi, temp_k, xi) - target) > 0.0:
+        f_lo = self.push(lo, temp_k, xi) - target
+        if f_lo * (self.push(hi, temp_k, xi) - target) > 0.0:
             return (lo if q < 0.0 else hi), foot  # coil-bound or straight before friction balances
         for _ in range(BISECTIONS):
             mid = 0.5 * (lo + hi)
-            if (self.push(mid, temp_k, xi) - target) * (self.push(lo, temp_k, xi) - target) > 0.0:
-                lo = mid
+            f_mid = self.push(mid, temp_k, xi) - target
+            if f_mid * f_lo > 0.0:
+                lo, f_lo = mid, f_mid
             else:
                 hi = mid
         return 0.5 * (lo + hi), foot

@@ -32,10 +32,11 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from inchworm_mj import hooks
 from inchworm_mj.build import build_model
 from inchworm_mj.contact import StickSlipFoot
 from inchworm_mj.drive import Drive, SquareWave
-from inchworm_mj.params import Params
+from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.sma.cycle import sma_cycle_s
 from inchworm_mj.sma.model import SmaModel
 
@@ -46,26 +47,6 @@ CHECK_EVERY = 100  # steps between blow-up checks when not recording
 
 class SimulationError(RuntimeError):
     """The simulation became non-physical; the message names what to change."""
-
-
-_ACTIVE: dict[int, "Simulation"] = {}
-
-
-def _control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-    """mjcb_control: runs inside mj_step after collision detection, before actuation and the solve."""
-    sim = _ACTIVE.get(d._address)
-    if sim is not None:  # None: data no running Simulation owns (e.g. one still being set up)
-        sim._control()
-
-
-def _build_model(params: Params) -> mujoco.MjModel:
-    """``build_model`` with the hook off: MuJoCo runs it on compile-time data Python cannot wrap."""
-    mujoco.set_mjcb_control(None)
-    try:
-        return build_model(params)
-    finally:
-        if _ACTIVE:
-            mujoco.set_mjcb_control(_control)
 
 
 @dataclass
@@ -87,7 +68,7 @@ class Simulation:
 
     def __init__(self, params: Params, drive: Drive | None = None) -> None:
         self.params = params
-        self.model = _build_model(params)
+        self.model = hooks.compile_with_hooks_off(lambda: build_model(params))
         self.data = mujoco.MjData(self.model)
         self.sma = SmaModel.from_params(params.spring, params.thermal)
         run = params.run
@@ -112,8 +93,7 @@ class Simulation:
         self._length, self._velocity = self.data.actuator_length, self.data.actuator_velocity
         self._bias = m.actuator_biasprm[self._actuator]
         self._bias[2] = -params.spring.damping_n_s_m  # force -= c dL/dt while taut (implicit in implicitfast)
-        mujoco.set_mjcb_control(_control)
-        _ACTIVE[self.data._address] = self
+        hooks.install(self.data, self._control)
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
         self._t0 = self.data.time
         self._driving = True
@@ -214,9 +194,8 @@ class Simulation:
                 on_sample()
 
     def close(self) -> None:
-        """Uninstall the callbacks."""
-        if _ACTIVE.pop(self.data._address, None) is not None and not _ACTIVE:
-            mujoco.set_mjcb_control(None)
+        """Uninstall the per-step hook."""
+        hooks.remove(self.data)
 
     def __enter__(self) -> "Simulation":
         return self
@@ -250,7 +229,7 @@ class Result:
             "displacement_mm": displacement * 1e3,
             "displacement_mm_per_cycle": displacement * 1e3 / run.cycles,
             "speed_mm_s": displacement * 1e3 / duration,
-            "max_sma_temp_c": float(np.max(traj.array("sma_temp_k"))) - 273.15,
+            "max_sma_temp_c": float(np.max(traj.array("sma_temp_k"))) - ZERO_C_IN_K,
             "min_martensite_frac": float(np.min(traj.array("martensite_frac"))),
             "sma_cycle_s": sma_cycle_s(traj.array("t_s"), traj.array("current_a"), traj.array("martensite_frac")),
             "wall_s": self.wall_s,

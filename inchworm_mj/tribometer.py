@@ -7,10 +7,12 @@ uses, so it shows what the coefficients in a surface file really do in the simul
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import mujoco
 import numpy as np
 
+from inchworm_mj import hooks
 from inchworm_mj.build import build_block_spec
 from inchworm_mj.contact import StickSlipFoot
 from inchworm_mj.params import Params
@@ -36,19 +38,32 @@ class RampResult:
 
 
 class FootBlock:
-    """A foot block on the floor, settled, with one pulling force (N) along a unit direction."""
+    """A foot block on the floor, settled, with one pulling force (N) along a unit direction.
+
+    Its foot is updated by the same per-step hook as the robot's (:mod:`inchworm_mj.hooks`), at
+    the same point of the step. Use it as a context manager (the hook is removed on exit).
+    """
 
     def __init__(self, params: Params, foot: str = "rear", settle_s: float = 0.5) -> None:
-        self.model = build_block_spec(params).compile()
+        self.model = hooks.compile_with_hooks_off(build_block_spec(params).compile)
         self.data = mujoco.MjData(self.model)
         self.friction = params.surface.foot(foot)
         self.foot = StickSlipFoot(self.model, self.data, "rear", self.friction, params.contact.stick_speed_m_s,
                                   params.contact.stribeck_speed_m_s)
         self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
+        self._force_at: Callable[[float], float] = lambda t: 0.0
+        self._direction, self._t0, self.force_n = (1.0, 0.0), 0.0, 0.0
         mujoco.mj_forward(self.model, self.data)
+        hooks.install(self.data, self._step)
         self.run(settle_s, lambda t: 0.0, (1.0, 0.0))
         self.origin = self.position()
+
+    def __enter__(self) -> "FootBlock":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        hooks.remove(self.data)
 
     def static_limit_n(self, direction: str) -> float:
         """mu_s N (N) for sliding in ``direction`` (a key of :data:`DIRECTIONS`)."""
@@ -58,26 +73,28 @@ class FootBlock:
         """Sole-centre position in the plane (m)."""
         return self.data.site_xpos[self.foot.site, :2].copy()
 
-    def _pull(self, force: float, direction: tuple[float, float]) -> None:
+    def _step(self) -> None:
+        """Per-step hook: the foot's stick/slip update, then this step's pull (``force_n``)."""
         d = self.data
-        f = np.array([direction[0] * force, direction[1] * force, 0.0])
+        self.foot.update(d, 0)
+        self.force_n = force = self._force_at(d.time - self._t0)
+        u = self._direction
+        f = np.array([u[0] * force, u[1] * force, 0.0])
         point = d.site_xpos[self.foot.site] + np.array([0.0, 0.0, PULL_HEIGHT_M])
         d.xfrc_applied[self._body, :3] = f
         d.xfrc_applied[self._body, 3:] = np.cross(point - d.xipos[self._body], f)
 
-    def run(self, duration_s: float, force_at, direction: tuple[float, float], every: int = 0):
+    def run(self, duration_s: float, force_at: Callable[[float], float], direction: tuple[float, float],
+            every: int = 0) -> list[tuple[float, float, float]]:
         """Step for ``duration_s`` with force ``force_at(t)``; returns samples (t, F, travel) every ``every`` steps."""
         m, d = self.model, self.data
-        t0 = d.time
+        self._force_at, self._direction, self._t0 = force_at, direction, d.time
         n = int(round(duration_s / m.opt.timestep))
         rows = []
         for k in range(n):
-            self.foot.update(d, 0)
-            force = force_at(d.time - t0)
-            self._pull(force, direction)
             mujoco.mj_step(m, d)
             if every and k % every == 0:
-                rows.append((d.time - t0, force, float(np.dot(self.position() - self.origin, direction))))
+                rows.append((d.time - self._t0, self.force_n, float(np.dot(self.position() - self.origin, direction))))
         return rows
 
 
@@ -86,15 +103,15 @@ def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | N
     """Pull with a force rising at ``rate_n_s`` (default: the static limit in 5 s) until it slides 2 mm."""
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: got {direction!r}; allowed: {', '.join(DIRECTIONS)}")
-    block = FootBlock(params, foot)
     u = DIRECTIONS[direction]
-    limit = block.static_limit_n(direction)
-    rate = rate_n_s or limit / 5.0
-    every = max(1, int(round(1.0 / (record_hz * block.model.opt.timestep))))
     rows: list[tuple[float, float, float]] = []
-    while not rows or (rows[-1][2] < SLIDE_DISTANCE_M and rows[-1][1] < 3.0 * limit):
-        t_done = rows[-1][0] if rows else 0.0
-        rows += [(t + t_done, f, x) for t, f, x in block.run(0.1, lambda t: rate * (t + t_done), u, every)]
+    with FootBlock(params, foot) as block:
+        limit = block.static_limit_n(direction)
+        rate = rate_n_s or limit / 5.0
+        every = max(1, int(round(1.0 / (record_hz * block.model.opt.timestep))))
+        while not rows or (rows[-1][2] < SLIDE_DISTANCE_M and rows[-1][1] < 3.0 * limit):
+            t_done = rows[-1][0] if rows else 0.0
+            rows += [(t + t_done, f, x) for t, f, x in block.run(0.1, lambda t: rate * (t + t_done), u, every)]
     t, force, travel = (np.array(c) for c in zip(*rows))
     speed = np.gradient(travel, t)
     moving = np.nonzero(speed > SLIDE_SPEED_M_S)[0]
@@ -113,10 +130,10 @@ def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | N
 def creep_speed(params: Params, direction: str, load_fraction: float = 0.5, duration_s: float = 60.0,
                 foot: str = "rear") -> float:
     """Mean speed (m/s) of the block held by ``load_fraction`` of its static limit for ``duration_s``."""
-    block = FootBlock(params, foot)
     u = DIRECTIONS[direction]
-    force = load_fraction * block.static_limit_n(direction)
-    block.run(1.0, lambda t: force * min(1.0, t), u)  # load it, let the elastic offset settle
-    start = block.position()
-    block.run(duration_s, lambda t: force, u)
-    return float(np.dot(block.position() - start, u)) / duration_s
+    with FootBlock(params, foot) as block:
+        force = load_fraction * block.static_limit_n(direction)
+        block.run(1.0, lambda t: force * min(1.0, t), u)  # load it, let the elastic offset settle
+        start = block.position()
+        block.run(duration_s, lambda t: force, u)
+        return float(np.dot(block.position() - start, u)) / duration_s

@@ -87,7 +87,9 @@ def test_trace_fit_recovers_the_ratio_on_the_example_trace(tmp_path: Path) -> No
 
     The trace pins the backward/forward ratio, not the level (see the next test), so the forward
     coefficient is bounded to +-2.5 % as a drag test would give it, the backward one only by the
-    flat-silicone band of smooth surfaces. The shipped ``example_trace.csv`` is this trace as made
+    flat-silicone band of smooth surfaces. No point of the 4 x 4 starting grid meets the
+    tolerances below (the nearest backward values, 0.8 and 0.9, miss the ratio by > 2 %), so
+    they test the least-squares refinement, not the grid. The shipped ``example_trace.csv`` is this trace as made
     when it was committed; the test makes it afresh so that it always matches the current model.
     """
     truth = friction.coefficients(load_surface("smooth_example", DATA / "example_surface.toml"))
@@ -100,7 +102,7 @@ def test_trace_fit_recovers_the_ratio_on_the_example_trace(tmp_path: Path) -> No
     out = tmp_path / "fit"
     assert main(["tune-friction", "--trajectory", str(measured), "--config", str(DATA / "example_trace.toml"),
                  "--surface-file", str(DATA / "example_surface.toml"), "--forward-bounds", "0.78:0.82",
-                 "--backward-bounds", "0.7:1.0", "--grid", "3", "--workers", "2", "--quiet", "--out", str(out)]) == 0
+                 "--backward-bounds", "0.7:1.0", "--grid", "4", "--workers", "2", "--quiet", "--out", str(out)]) == 0
     fit = json.loads((out / "fit.json").read_text())
     written = friction.coefficients(load_surface("smooth_example", out / "surface.toml"))
     assert written == pytest.approx((fit["forward"], fit["backward"]), rel=1e-12)

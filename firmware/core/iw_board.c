@@ -10,11 +10,11 @@ static size_t send(iw_board *b, uint8_t type, const uint8_t *payload, size_t n, 
     return len;
 }
 
-static void send_nack(iw_board *b, uint16_t seq, uint8_t type, uint8_t reason, uint8_t *wire, size_t *len)
+static size_t send_nack(iw_board *b, uint16_t seq, uint8_t type, uint8_t reason, uint8_t *wire)
 {
     uint8_t p[IW_NACK_SIZE];
     iw_nack m = {seq, type, reason};
-    *len = send(b, IW_NACK, p, iw_pack_nack(&m, p), wire);
+    return send(b, IW_NACK, p, iw_pack_nack(&m, p), wire);
 }
 
 static bool heartbeat_ok(const iw_board *b, uint32_t now)
@@ -50,8 +50,6 @@ void iw_board_init(iw_board *b, uint32_t device_id, uint32_t now_ms, uint8_t res
     b->tx_ctx = tx_ctx;
     b->device_id = device_id;
     b->last_telemetry_ms = now_ms;
-    b->measured_ma = IW_NO_CURRENT;
-    b->temp_cdeg = IW_NO_TEMP;
     if (reset_fault != IW_FAULT_NONE)
         latch(b, reset_fault, now_ms);
 }
@@ -146,7 +144,7 @@ static void handle(iw_board *b, const uint8_t *raw, int n, uint32_t now)
         bool header_ok = reason != IW_BAD_FRAME && reason != IW_BAD_CRC;
         if (b->rx_errors < 0xFFFFu)
             b->rx_errors++;
-        send_nack(b, header_ok ? f.seq : IW_NO_SEQ, header_ok ? f.type : IW_NO_TYPE, (uint8_t)reason, scratch, &len);
+        send_nack(b, header_ok ? f.seq : IW_NO_SEQ, header_ok ? f.type : IW_NO_TYPE, (uint8_t)reason, scratch);
         return;
     }
     bool remembered = f.type != IW_HEARTBEAT; /* heartbeats are never retransmitted */
@@ -158,7 +156,7 @@ static void handle(iw_board *b, const uint8_t *raw, int n, uint32_t now)
     if (f.type == IW_HELLO) {
         len = reply_hello(b, f.seq, wire);
     } else if (reason != IW_OK) {
-        send_nack(b, f.seq, f.type, (uint8_t)reason, wire, &len);
+        len = send_nack(b, f.seq, f.type, (uint8_t)reason, wire);
     } else {
         uint8_t p[IW_ACK_SIZE];
         iw_ack m = {f.seq, f.type};
@@ -201,8 +199,6 @@ static uint32_t allowed_ma(const iw_board *b)
 
 void iw_board_tick(iw_board *b, uint32_t now_ms, uint16_t measured_ma, int16_t temp_cdeg)
 {
-    b->measured_ma = measured_ma;
-    b->temp_cdeg = temp_cdeg;
     if (measured_ma != IW_NO_CURRENT && measured_ma > allowed_ma(b))
         latch(b, IW_FAULT_OVERCURRENT, now_ms);
     if (temp_cdeg != IW_NO_TEMP && temp_cdeg >= IW_MAX_TEMP_CDEG)

@@ -32,8 +32,6 @@ typedef struct {
     bool heartbeat_seen;
     uint32_t last_heartbeat_ms, last_telemetry_ms;
     uint8_t fault;
-    uint16_t measured_ma;
-    int16_t temp_cdeg;
     /* the last command and its reply, re-sent when the host retransmits it */
     bool have_last;
     uint16_t last_seq;

@@ -335,9 +335,14 @@ int main(int argc, char **argv)
             CHECK(tx_pos == tx_len, "the board sent %zu more bytes", tx_len - tx_pos);
         } else if (strcmp(cmd, "state") == 0) {
             int n = parse_kv(in);
-            CHECK(get(in, n, "output", board.output) == board.output, "output: got %d", board.output);
-            CHECK(get(in, n, "fault", board.fault) == board.fault, "fault: got %d", board.fault);
-            CHECK(get(in, n, "rx_errors", board.rx_errors) == board.rx_errors, "rx_errors: got %d", board.rx_errors);
+            /* only the keys the line gives are checked (all three are >= 0, so -1 means "not given") */
+            long long want;
+            if ((want = get(in, n, "output", -1)) >= 0)
+                CHECK(want == board.output, "output: got %d", board.output);
+            if ((want = get(in, n, "fault", -1)) >= 0)
+                CHECK(want == board.fault, "fault: got %d", board.fault);
+            if ((want = get(in, n, "rx_errors", -1)) >= 0)
+                CHECK(want == board.rx_errors, "rx_errors: got %d", board.rx_errors);
         } else if (strcmp(cmd, "end") == 0) {
             CHECK(tx_pos == tx_len, "scenario ends with %zu unchecked bytes", tx_len - tx_pos);
             scenario[0] = '\0';

@@ -13,9 +13,9 @@ from inchworm_mj import outputs
 from inchworm_mj.bridge.emulator import Emulator, SpringSensor
 from inchworm_mj.bridge.mirror import check_plan, dry_run, make_plan, mirror
 from inchworm_mj.bridge.protocol import FaultCode
-from inchworm_mj.bridge.safety import ZERO_C_IN_K, Limits
+from inchworm_mj.bridge.safety import Limits
 from inchworm_mj.bridge.transport import HEARTBEAT_S, Link
-from inchworm_mj.params import ConfigError
+from inchworm_mj.params import ZERO_C_IN_K, ConfigError
 
 LIMIT_FLAGS = {  # Limits field: (flag, unit, help)
     "max_current_a": ("--max-current", "A", "largest current the host sends"),

@@ -18,11 +18,11 @@ import tty
 from dataclasses import dataclass
 
 from inchworm_mj.bridge.protocol import (
-    MAX_WIRE, RX_ERRORS, Ack, BoardInfo, ClearFault, Deframer, Fault, FaultCode, Flag, FrameError,
-    Heartbeat, Hello, Message, Nack, Output, Reason, SetDrive, Telemetry, decode, encode,
+    MAX_WIRE, Ack, BoardInfo, ClearFault, Deframer, Fault, FaultCode, Flag, FrameError,
+    Heartbeat, Hello, Message, Nack, Output, Reason, SetDrive, Telemetry, decode_item, encode,
 )
-from inchworm_mj.bridge.safety import ZERO_C_IN_K, SpringState
-from inchworm_mj.params import Params
+from inchworm_mj.bridge.safety import SpringState
+from inchworm_mj.params import ZERO_C_IN_K, Params
 
 FIRMWARE_VERSION = (1, 0, 0)
 EMULATOR_DEVICE_ID = 0x454D5531  # "EMU1"
@@ -105,12 +105,9 @@ class Board:
     # -- frames --------------------------------------------------------------------------
     def _frame(self, item: bytes | FrameError, now_ms: int) -> None:
         try:
-            if isinstance(item, FrameError):
-                raise item
-            seq, msg = decode(item, to_board=True)
-        except FrameError as exc:
-            if exc.reason in RX_ERRORS:
-                self.rx_errors = min(self.rx_errors + 1, 0xFFFF)
+            seq, msg = decode_item(item, to_board=True)
+        except FrameError as exc:  # every reason a frame itself can fail for counts as a receive error
+            self.rx_errors = min(self.rx_errors + 1, 0xFFFF)
             self._send(Nack(exc.seq, exc.msg_type, exc.reason))
             return
         if isinstance(msg, Heartbeat):  # never retransmitted, so not remembered

@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from inchworm_mj.bridge.protocol import ClearFault, FaultCode, Flag, Output, SetDrive, Telemetry
-from inchworm_mj.bridge.safety import ZERO_C_IN_K, Limits, check_drive
+from inchworm_mj.bridge.safety import Limits, check_drive
 from inchworm_mj.bridge.transport import BridgeError, Link
 from inchworm_mj.drive import SquareWave
-from inchworm_mj.params import Params
+from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.sim import Simulation
 
 SIM_CHUNK_WALL_S = 0.02  # the main thread advances the simulation this much wall time's worth at a time
@@ -43,8 +43,7 @@ class Plan:
     @property
     def board_drive(self) -> SquareWave:
         """The drive the board carries out, after rounding to its units (A, s)."""
-        d = self.set_drive
-        return SquareWave(d.current_ma / 1000.0, d.duty_e4 / 1e4, d.period_ms / 1000.0)
+        return SquareWave(*self.set_drive.to_si())
 
 
 def make_plan(params: Params, time_scale: float) -> Plan:

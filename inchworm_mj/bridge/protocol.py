@@ -53,7 +53,6 @@ class Reason(IntEnum):
     OFF_TIME = 11
 
 
-RX_ERRORS = (Reason.BAD_FRAME, Reason.BAD_CRC, Reason.BAD_VERSION, Reason.UNKNOWN_TYPE, Reason.BAD_LENGTH)
 
 
 class FaultCode(IntEnum):
@@ -91,9 +90,14 @@ class Message:
     TYPE: ClassVar[MsgType]
     FORMAT: ClassVar[str] = ""
     TO_BOARD: ClassVar[bool]
+    STRUCT: ClassVar[struct.Struct]  # little-endian FORMAT, made once per message class
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.STRUCT = struct.Struct("<" + cls.FORMAT)
 
     def payload(self) -> bytes:
-        return struct.pack("<" + self.FORMAT, *dataclasses.astuple(self))
+        return self.STRUCT.pack(*dataclasses.astuple(self))
 
 
 @dataclass(frozen=True)
@@ -138,6 +142,10 @@ class SetDrive(Message):
     def from_si(cls, current_a: float, duty: float, period_s: float) -> "SetDrive":
         """Round the current and period to the nearest mA / ms, the duty down to 1e-4."""
         return cls(round(current_a * 1000.0), int(duty * DUTY_SCALE + 1e-9), round(period_s * 1000.0))
+
+    def to_si(self) -> tuple[float, float, float]:
+        """(current A, duty, period s): what the board carries out, in SI units."""
+        return self.current_ma / 1000.0, self.duty_e4 / DUTY_SCALE, self.period_ms / 1000.0
 
     @property
     def on_ms(self) -> int:
@@ -270,7 +278,11 @@ def cobs_decode(data: bytes) -> bytes:
 
 def encode(msg: Message, seq: int) -> bytes:
     """One message as wire bytes: COBS(header + payload + CRC) + 0x00."""
-    raw = raw_frame(msg.TYPE, seq, msg.payload())
+    return wire(raw_frame(msg.TYPE, seq, msg.payload()))
+
+
+def wire(raw: bytes) -> bytes:
+    """A raw frame (header + payload + CRC) as wire bytes: COBS + 0x00."""
     return cobs_encode(raw) + b"\x00"
 
 
@@ -294,9 +306,16 @@ def decode(raw: bytes, to_board: bool) -> tuple[int, Message]:
     if cls is None:
         raise FrameError(Reason.UNKNOWN_TYPE, seq, msg_type)
     payload = body[HEADER.size:]
-    if len(payload) != struct.calcsize("<" + cls.FORMAT):
+    if len(payload) != cls.STRUCT.size:
         raise FrameError(Reason.BAD_LENGTH, seq, msg_type)
-    return seq, cls(*struct.unpack("<" + cls.FORMAT, payload))
+    return seq, cls(*cls.STRUCT.unpack(payload))
+
+
+def decode_item(item: bytes | FrameError, to_board: bool) -> tuple[int, Message]:
+    """:func:`decode` of what :class:`Deframer` yields: a frame, or the FrameError it already found (raised)."""
+    if isinstance(item, FrameError):
+        raise item
+    return decode(item, to_board)
 
 
 class Deframer:

@@ -14,11 +14,10 @@ from dataclasses import dataclass, replace
 
 from inchworm_mj.bridge.protocol import DUTY_SCALE, BoardInfo
 from inchworm_mj.drive import SquareWave
-from inchworm_mj.params import ConfigError, SpringParams, ThermalParams
+from inchworm_mj.params import ZERO_C_IN_K, ConfigError, SpringParams, ThermalParams
 from inchworm_mj.sim import INITIAL_MARTENSITE
 from inchworm_mj.sma.model import SmaModel
 
-ZERO_C_IN_K = 273.15
 MAX_STEP_S = 0.05  # thermal step of the prediction; the spring's time constant is ~50 s
 MIN_STEPS = 20  # per on or off interval, so short pulses are resolved too
 CONVERGED_K = 0.01  # stop when a cycle's peak is this close to the previous one

@@ -23,7 +23,7 @@ import serial
 
 from inchworm_mj.bridge.protocol import (
     VERSION, Ack, BoardInfo, Deframer, Fault, FrameError, Heartbeat, Hello, Message, Nack, Reason, Telemetry,
-    cobs_encode, decode, raw_frame,
+    decode_item, raw_frame, wire as wire_bytes,
 )
 
 
@@ -54,7 +54,6 @@ class FrameLog:
     """Append-only JSON Lines log; each line is flushed as it is written (None: no log)."""
 
     def __init__(self, path: Path | None) -> None:
-        self.path = path
         self._lock = threading.Lock()
         self._fh = None
         if path is not None:
@@ -212,7 +211,7 @@ class Link:
 
     def _send(self, msg: Message, seq: int) -> None:
         raw = raw_frame(msg.TYPE, seq, msg.payload())
-        wire = b"\x00" + cobs_encode(raw) + b"\x00"  # the leading delimiter cuts off any garbage before it
+        wire = b"\x00" + wire_bytes(raw)  # the leading delimiter cuts off any garbage before it
         try:
             with self._lock:
                 port = self._port
@@ -257,9 +256,7 @@ class Link:
         self._last_rx = time.monotonic()
         self._lost_since = None
         try:
-            if isinstance(item, FrameError):
-                raise item
-            seq, msg = decode(item, to_board=False)
+            seq, msg = decode_item(item, to_board=False)
         except FrameError as exc:
             self.rx_errors += 1
             self.log.write(dir="rx", bad=exc.reason.name, version=exc.version,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def _first_reach(t: np.ndarray, y: np.ndarray, level: float) -> float | None:
+def first_reach(t: np.ndarray, y: np.ndarray, level: float) -> float | None:
     """First time y reaches ``level`` (interpolated), or None if it never does."""
     hit = np.flatnonzero(y >= level)
     if len(hit) == 0:
@@ -27,7 +27,7 @@ def step_metrics(t_s: np.ndarray, reference: np.ndarray, y: np.ndarray, settling
     target = float(r[-1])
     if not target > 0:
         raise ValueError("step metrics need a positive final reference")
-    t10, t90 = _first_reach(t, y, 0.1 * target), _first_reach(t, y, 0.9 * target)
+    t10, t90 = first_reach(t, y, 0.1 * target), first_reach(t, y, 0.9 * target)
     outside = np.flatnonzero(np.abs(y - target) > settling_band * target)
     if len(outside) == 0:
         settling = float(t[0])

@@ -12,13 +12,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from inchworm_mj.assets import models_dir
-from inchworm_mj.params import ConfigError, _check_rules, _read_toml, _section_kwargs
+from inchworm_mj.params import (ConfigError, _check_choice, _check_rules, _fraction, _nonneg, _positive, _read_toml,
+                                _section_kwargs)
 
 PID_MODES = ("continuous", "on_off")
-
-
-def _rule(rule: str) -> Any:
-    return field(metadata={"rule": rule})
 
 
 @dataclass(frozen=True)
@@ -26,16 +23,15 @@ class PidSettings:
     """Digital displacement controller: sampling (s), actuator mode, derivative filter, stroke guard."""
 
     mode: str
-    control_period_s: float = _rule("positive")
-    pwm_window_s: float = _rule("positive")
-    derivative_filter: float = _rule("positive")
-    stroke_spent_frac: float = _rule("fraction")
-    reextended_frac: float = _rule("fraction")
+    control_period_s: float = _positive()
+    pwm_window_s: float = _positive()
+    derivative_filter: float = _positive()
+    stroke_spent_frac: float = _fraction()
+    reextended_frac: float = _fraction()
 
     def __post_init__(self) -> None:
         _check_rules(self, "pid")
-        if self.mode not in PID_MODES:
-            raise ConfigError(f"pid.mode: got {self.mode!r}; allowed: {', '.join(PID_MODES)}")
+        _check_choice(self, "pid", "mode", PID_MODES)
         if not self.stroke_spent_frac < self.reextended_frac:
             raise ConfigError("pid.reextended_frac: must exceed pid.stroke_spent_frac")
 
@@ -44,10 +40,10 @@ class PidSettings:
 class TuningSettings:
     """The paper's tuning rule (Kp = fraction of the critical gain) and Ziegler-Nichols times."""
 
-    gain_fraction: float = _rule("fraction")
-    integral_time_ratio: float = _rule("positive")
-    derivative_time_ratio: float = _rule("nonnegative")
-    identify_horizon_s: float = _rule("positive")
+    gain_fraction: float = _fraction()
+    integral_time_ratio: float = _positive()
+    derivative_time_ratio: float = _nonneg()
+    identify_horizon_s: float = _positive()
 
     def __post_init__(self) -> None:
         _check_rules(self, "tuning")
@@ -57,9 +53,9 @@ class TuningSettings:
 class ResponseSettings:
     """Step target (m), time simulated after the reference settles (s), settling band (fraction)."""
 
-    step_m: float = _rule("positive")
-    hold_s: float = _rule("positive")
-    settling_band: float = _rule("fraction")
+    step_m: float = _positive()
+    hold_s: float = _positive()
+    settling_band: float = _fraction()
 
     def __post_init__(self) -> None:
         _check_rules(self, "response")
@@ -69,10 +65,10 @@ class ResponseSettings:
 class EnvSettings:
     """dm_env task: agent step (s), episode length (s), current limit (A), temperature penalty (1/K)."""
 
-    control_timestep_s: float = _rule("positive")
-    episode_s: float = _rule("positive")
-    max_current_a: float = _rule("positive")
-    temp_penalty_per_k: float = _rule("nonnegative")
+    control_timestep_s: float = _positive()
+    episode_s: float = _positive()
+    max_current_a: float = _positive()
+    temp_penalty_per_k: float = _nonneg()
 
     def __post_init__(self) -> None:
         _check_rules(self, "env")
@@ -96,10 +92,10 @@ class GaitSettings:
     duty_bounds: tuple[float, float]
     period_bounds_s: tuple[float, float]
     baseline: tuple[float, float, float]  # the paper's gait: current (A), duty, period (s)
-    cycles: int = _rule("positive")
-    simplex_step: float = _rule("fraction")
-    evaluations: int = _rule("positive")
-    variant_evaluations: int = _rule("positive")
+    cycles: int = _positive()
+    simplex_step: float = _fraction()
+    evaluations: int = _positive()
+    variant_evaluations: int = _positive()
     variants: tuple[Variant, ...] = ()
 
     def __post_init__(self) -> None:

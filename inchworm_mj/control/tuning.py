@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from inchworm_mj.control.metrics import first_reach
 from inchworm_mj.control.pid import PidGains
 
 LoopResponse = Callable[[float], tuple[np.ndarray, np.ndarray]]
@@ -37,13 +38,11 @@ class Fopdt:
 
 
 def _crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
-    """First time y reaches ``level`` (linear interpolation between samples)."""
-    k = int(np.argmax(y >= level))
-    if y[k] < level:
+    """First time y reaches ``level`` (linear interpolation between samples); ValueError if it never does."""
+    reached = first_reach(t, y, level)
+    if reached is None:
         raise ValueError(f"the response never reaches {level:.4g}")
-    if k == 0:
-        return float(t[0])
-    return float(t[k - 1] + (level - y[k - 1]) * (t[k] - t[k - 1]) / (y[k] - y[k - 1]))
+    return reached
 
 
 def fit_fopdt(t_s: np.ndarray, y: np.ndarray, u_step: float) -> Fopdt:

@@ -45,10 +45,7 @@ def pulse_run(params: Params, heat_s: float, max_s: float,
 
 
 def plot(runs: dict[str, dict[str, np.ndarray]], heat_s: float, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for name, r in runs.items():
@@ -63,7 +60,6 @@ def plot(runs: dict[str, dict[str, np.ndarray]], heat_s: float, path) -> None:
     ax2.set_xlabel("time from switch-on (s)  (shaded: current on)")
     ax1.legend()
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def run_compare_assembly(args: argparse.Namespace) -> int:
@@ -80,7 +76,7 @@ def run_compare_assembly(args: argparse.Namespace) -> int:
         runs[name] = r
         rows.append([name, base.run.current_a, heat_s, sma_cycle_s(r["t_s"], r["current_a"], r["xi"]),
                      float(r["temp_k"].max() - ZERO_C_IN_K)])
-    outputs.write_csv(args.out / "assembly.csv", COLUMNS, [[v if v is not None else "" for v in row] for row in rows])
+    outputs.write_csv(args.out / "assembly.csv", COLUMNS, rows)  # csv writes None (no cycle) as an empty field
     plot(runs, heat_s, args.out / "assembly.png")
     print(f"{base.run.current_a:g} A for {heat_s:g} s:")
     print(f"{'assembly':<10} {'cycle s':>8} {'peak C':>7}")

@@ -20,12 +20,11 @@ from inchworm_mj import outputs
 from inchworm_mj.params import ZERO_C_IN_K, ConfigError, Params
 from inchworm_mj.progress import Progress
 from inchworm_mj.sma import force as force_law
-from inchworm_mj.sma.bench import (STANDARD_GRAVITY_M_S2, BenchRun, branch_temperature_at, hysteresis_branches,
-                                   run_bench)
+from inchworm_mj.sma.bench import (BENCH_COLUMNS, STANDARD_GRAVITY_M_S2, BenchRun, branch_temperature_at,
+                                   hysteresis_branches, run_bench)
 from inchworm_mj.sma.cycle import energy_balance, sma_cycle_s
 from inchworm_mj.sma.model import SmaModel
 
-BENCH_COLUMNS = ("t_s", "temp_c", "strain_pct", "load_n")
 PAPER_LOADS_G = (10.0, 20.0)  # [paper] fitted with 10 g, validated with 20 g
 MIN_STROKE_PCT = 1.0  # below this contraction a run has no hysteresis loop to measure
 
@@ -176,22 +175,13 @@ def table2_study(model: SmaModel) -> list[dict]:
 
 
 # -- plots ------------------------------------------------------------------------------------------
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _label(r: BenchRun) -> str:
     return f"{r.current_a:g} A, {r.load_n / STANDARD_GRAVITY_M_S2 * 1e3:g} g"
 
 
 def plot_curves(runs: list[BenchRun], path: Path) -> None:
     """Temperature-time and strain-time of each run (Figure 10 analogue)."""
-    plt = _plt()
+    plt = outputs.pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for r in runs:
         ax1.plot(r.t_s, r.temp_k - ZERO_C_IN_K, label=_label(r))
@@ -205,12 +195,11 @@ def plot_curves(runs: list[BenchRun], path: Path) -> None:
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def plot_hysteresis(runs: list[BenchRun], path: Path) -> None:
     """Strain vs temperature: heating branch solid, cooling branch dashed."""
-    plt = _plt()
+    plt = outputs.pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for r in runs:
         (th, eh), (tc, ec) = hysteresis_branches(r)
@@ -222,13 +211,12 @@ def plot_hysteresis(runs: list[BenchRun], path: Path) -> None:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def plot_table2(model: SmaModel, reference: BenchRun | None, path: Path) -> None:
     """The Table 2 presets (project interpretation) under 10 g and 20 g, each from its cold root nearest
     zero strain, beside the model's heating branch."""
-    plt = _plt()
+    plt = outputs.pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for k, (preset, coeffs) in enumerate(force_law.PAPER_PRESETS.items()):
         for g, style in zip(PAPER_LOADS_G, ("-", ":")):
@@ -246,7 +234,6 @@ def plot_table2(model: SmaModel, reference: BenchRun | None, path: Path) -> None
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def run_bench_test(args: argparse.Namespace) -> int:

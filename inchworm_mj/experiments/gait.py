@@ -25,7 +25,7 @@ from scipy.optimize import minimize
 from inchworm_mj import outputs
 from inchworm_mj.control.metrics import joule_energy_j
 from inchworm_mj.control.settings import GaitSettings, Variant, load_settings
-from inchworm_mj.experiments.response import set_option_help
+from inchworm_mj.cli import set_option_help
 from inchworm_mj.params import ZERO_C_IN_K, ConfigError, Params, SpringParams, _section_kwargs
 from inchworm_mj.progress import Progress
 from inchworm_mj.sim import simulate

@@ -14,7 +14,7 @@ import dataclasses
 import numpy as np
 
 from inchworm_mj import outputs
-from inchworm_mj.params import FootFriction, Params
+from inchworm_mj.params import Params
 from inchworm_mj.progress import Progress
 from inchworm_mj.reduced import ReducedRun, simulate_reduced
 from inchworm_mj.sim import simulate
@@ -24,13 +24,7 @@ COLUMNS = ("t_s", "mujoco_rear_mm", "mujoco_front_mm", "reduced_rear_mm", "reduc
 
 def _columns(p: Params, order: tuple[int, int, int]) -> Params:
     """The same surface with each foot's [forward, backward, sideways] columns taken in ``order``."""
-
-    def pick(f: FootFriction) -> FootFriction:
-        return FootFriction(static=tuple(f.static[i] for i in order),  # type: ignore[arg-type]
-                            kinetic=tuple(f.kinetic[i] for i in order))  # type: ignore[arg-type]
-
-    s = p.surface
-    return dataclasses.replace(p, surface=dataclasses.replace(s, rear=pick(s.rear), front=pick(s.front)))
+    return dataclasses.replace(p, surface=p.surface.map_columns(lambda t: tuple(t[i] for i in order)))
 
 
 def symmetric_friction(p: Params) -> Params:
@@ -49,22 +43,20 @@ def stages(t: np.ndarray, rear: np.ndarray, front: np.ndarray, heat_s: float) ->
     mm = 1e3
     return {"rear_heating_mm": (rear[on] - rear[0]) * mm, "front_heating_mm": (front[on] - front[0]) * mm,
             "rear_cooling_mm": (rear[-1] - rear[on]) * mm, "front_cooling_mm": (front[-1] - front[on]) * mm,
-            "mean_net_mm": ((rear[-1] - rear[0]) + (front[-1] - front[0])) / 2 * mm}
+            "mean_net_mm": _net_mm(rear, front)}
 
 
-def _traces(r: ReducedRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return r.t_s, r.rear_x_m, r.front_x_m
+def _net_mm(rear: np.ndarray, front: np.ndarray) -> float:
+    """Mean net displacement of the two feet (mm)."""
+    return float(((rear[-1] - rear[0]) + (front[-1] - front[0])) / 2 * 1e3)
 
 
 def net_mm(r: ReducedRun) -> float:
-    return float(((r.rear_x_m[-1] - r.rear_x_m[0]) + (r.front_x_m[-1] - r.front_x_m[0])) / 2 * 1e3)
+    return _net_mm(r.rear_x_m, r.front_x_m)
 
 
 def plot(t: np.ndarray, traces: dict[str, tuple[np.ndarray, np.ndarray]], heat_s: float, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, (title, (rear, front)) in zip(axes, traces.items()):
@@ -77,7 +69,6 @@ def plot(t: np.ndarray, traces: dict[str, tuple[np.ndarray, np.ndarray]], heat_s
         ax.legend()
     axes[0].set_ylabel("foot displacement (mm)")
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def run_compare_models(args: argparse.Namespace) -> int:
@@ -96,10 +87,11 @@ def run_compare_models(args: argparse.Namespace) -> int:
     outputs.write_csv(args.out / "models.csv", COLUMNS,
                       np.column_stack([t, *((x - x[0]) * 1e3 for x in (*mj, *rd))]).tolist())
     plot(t, {"full MuJoCo model": mj, "two-point model (eqs. 16-19)": rd}, heat_s, args.out / "models.png")
+    unbiased = simulate_reduced(params, push_n=0.0)
     summary = {"cycles": run.cycles, "heat_s": heat_s, "mujoco": stages(t, *mj, heat_s),
                "two_point": stages(t, *rd, heat_s),
                "two_point_direction_independent_friction_net_mm": net_mm(simulate_reduced(symmetric_friction(params))),
-               "two_point_without_body_bias": stages(*_traces(simulate_reduced(params, push_n=0.0)), heat_s)}
+               "two_point_without_body_bias": stages(unbiased.t_s, unbiased.rear_x_m, unbiased.front_x_m, heat_s)}
     outputs.write_json(args.out / "summary.json", summary)
     print(f"{'':<12} {'rear heat':>9} {'front heat':>10} {'rear cool':>9} {'front cool':>10} {'net mm':>7}")
     for name in ("mujoco", "two_point"):

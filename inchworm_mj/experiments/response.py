@@ -15,6 +15,7 @@ from typing import Callable
 import numpy as np
 
 from inchworm_mj import outputs
+from inchworm_mj.cli import set_option_help
 from inchworm_mj.control.loop import DisplacementController, Response, track
 from inchworm_mj.control.metrics import joule_energy_j, step_metrics
 from inchworm_mj.control.pid import PidGains
@@ -113,10 +114,7 @@ def write_response(out: Path, resp: Response, title: str) -> None:
     """DIR/response.csv and DIR/response.png."""
     cols = (resp.t_s, resp.reference_m * MM, resp.displacement_m * MM, resp.current_a, resp.sma_temp_k - ZERO_C_IN_K)
     outputs.write_csv(out / "response.csv", RESPONSE_COLUMNS, [[float(v) for v in row] for row in zip(*cols)])
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, (ax, ax_i) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, height_ratios=(3, 2))
     ax.plot(resp.t_s, resp.reference_m * MM, "k--", label="reference")
@@ -133,7 +131,6 @@ def write_response(out: Path, resp: Response, title: str) -> None:
     ax_t.set_ylabel("SMA temperature (C)", color="tab:orange")
     ax_i.grid(alpha=0.3)
     outputs.save_figure(fig, out / "response.png")
-    plt.close(fig)
 
 
 def _fmt(value: float | None, unit: str, spec: str = ".1f") -> str:
@@ -214,13 +211,6 @@ def _reject_unused(args: argparse.Namespace, command: str, names: tuple[str, ...
     for name in names:
         if getattr(args, name) is not None:
             raise ConfigError(f"--{name}: not used by {command} (the controller sets the current); allowed: leave it out")
-
-
-def set_option_help(parser: argparse.ArgumentParser, flag: str, text: str) -> None:
-    """Reword a shared option's help where a command gives it its own meaning."""
-    for action in parser._actions:
-        if flag in action.option_strings:
-            action.help = text
 
 
 def register(sub: argparse._SubParsersAction, parents: dict) -> None:

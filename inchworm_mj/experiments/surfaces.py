@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -20,48 +21,37 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     result = simulate(params, progress=Progress(f"simulate {params.surface.name}", not args.quiet))
-    write_run(args.out, result)
-    s = result.summary()
+    s = write_run(args.out, result)
     print(f"{s['surface']}: {s['displacement_mm_per_cycle']:.2f} mm/cycle, {s['speed_mm_s']:.4f} mm/s, "
           f"peak SMA {s['max_sma_temp_c']:.1f} C, real-time factor {s['realtime_factor']:.0f}  -> {args.out}")
     return 0
 
 
-def write_run(out: Path, result: Result) -> None:
-    """DIR/trajectory.csv and DIR/summary.json."""
+def write_run(out: Path, result: Result) -> dict:
+    """DIR/trajectory.csv and DIR/summary.json; returns the summary."""
+    summary = result.summary()
     outputs.write_trajectory(out / "trajectory.csv", result)
-    outputs.write_json(out / "summary.json", result.summary())
-
-
-def _simulate_quiet(params: Params) -> Result:
-    return simulate(params)
+    outputs.write_json(out / "summary.json", summary)
+    return summary
 
 
 def compare(params_list: list[Params], workers: int | None = None, progress: Progress | None = None) -> list[Result]:
-    """Simulate each parameter set, in parallel processes across the local cores."""
+    """Simulate each parameter set, in parallel processes across the local cores (results in input order)."""
     workers = workers or min(len(params_list), os.cpu_count() or 1)
     results: list[Result] = []
-    if workers <= 1:
-        for i, p in enumerate(params_list):
-            results.append(simulate(p))
+    with contextlib.ExitStack() as stack:
+        runs = (map(simulate, params_list) if workers <= 1 else
+                stack.enter_context(ProcessPoolExecutor(max_workers=workers)).map(simulate, params_list))
+        for result in runs:
+            results.append(result)
             if progress:
-                progress(i + 1, len(params_list))
-        return results
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_simulate_quiet, p) for p in params_list]
-        for i, f in enumerate(futures):
-            results.append(f.result())
-            if progress:
-                progress(i + 1, len(params_list))
+                progress(len(results), len(params_list))
     return results
 
 
 def plot_displacement(results: list[Result], path: Path) -> None:
     """Centre-of-mass displacement against time for each surface (like the paper's Figure 20)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for r in results:
@@ -77,7 +67,6 @@ def plot_displacement(results: list[Result], path: Path) -> None:
     ax.legend()
     ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def parse_surface_list(text: str, surface_file: Path | None = None) -> list[str]:
@@ -98,7 +87,7 @@ def run_compare(args: argparse.Namespace) -> int:
     names = parse_surface_list(args.surfaces, args.surface_file)
     params_list = [params_from_args(args, surface=n) for n in names]
     results = compare(params_list, progress=Progress(f"compare-surfaces ({len(names)} runs)", not args.quiet))
-    rows = [[r.summary()[c] for c in SURFACE_COLUMNS] for r in results]
+    rows = [[s[c] for c in SURFACE_COLUMNS] for s in map(Result.summary, results)]
     outputs.write_csv(args.out / "surfaces.csv", SURFACE_COLUMNS, rows)
     plot_displacement(results, args.out / "displacement.png")
     print(f"{'surface':<10} {'mm/cycle':>9} {'mm/s':>8} {'peak SMA C':>11}")

@@ -52,10 +52,7 @@ def run_tribometer(args: argparse.Namespace) -> int:
 
 def plot_ramps(path: Path, ramps: list[RampResult], params: Params, foot: str) -> None:
     """Pulling force against displacement for each direction, with the configured static limits."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for r, color in zip(ramps, ("tab:blue", "tab:red", "tab:green")):
@@ -70,7 +67,6 @@ def plot_ramps(path: Path, ramps: list[RampResult], params: Params, foot: str) -
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 # -- tune-friction -----------------------------------------------------------------------

@@ -67,13 +67,7 @@ def with_coefficients(surface: Surface, forward: float, backward: float) -> Surf
     """``surface`` with its forward and backward columns scaled so that :func:`coefficients` gives these."""
     f0, b0 = coefficients(surface)
     scale = {FORWARD: forward / f0, BACKWARD: backward / b0}
-
-    def foot(ff: FootFriction) -> FootFriction:
-        def triple(t: tuple[float, float, float]) -> tuple[float, float, float]:
-            return tuple(v * scale.get(i, 1.0) for i, v in enumerate(t))  # type: ignore[return-value]
-        return FootFriction(static=triple(ff.static), kinetic=triple(ff.kinetic))
-
-    return dataclasses.replace(surface, rear=foot(surface.rear), front=foot(surface.front))
+    return surface.map_columns(lambda t: tuple(v * scale.get(i, 1.0) for i, v in enumerate(t)))
 
 
 def parse_bounds(text: str | None, flag: str, surface: str, base: float) -> tuple[float, float]:
@@ -286,10 +280,7 @@ def write_fit(out_dir: Path, result: FitResult, source: str, **extra: object) ->
 
 def plot_trace_fit(path: Path, measured: Trace, fitted: Trace, result: FitResult) -> None:
     """Measured and fitted displacement of both feet against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for name, color in (("rear", "tab:blue"), ("front", "tab:orange")):
@@ -303,4 +294,3 @@ def plot_trace_fit(path: Path, measured: Trace, fitted: Trace, result: FitResult
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)

@@ -33,10 +33,9 @@ from inchworm_mj.params import ZERO_C_IN_K, ConfigError, Params, SpringParams
 from inchworm_mj.progress import Progress
 from inchworm_mj.sma import force as force_law
 from inchworm_mj.sma import kinetics
-from inchworm_mj.sma.bench import INITIAL_MARTENSITE, STANDARD_GRAVITY_M_S2
+from inchworm_mj.sma.bench import BENCH_COLUMNS, INITIAL_MARTENSITE, STANDARD_GRAVITY_M_S2
 from inchworm_mj.sma.model import SmaModel
 
-COLUMNS = ("t_s", "temp_c", "strain_pct", "load_n")
 MODELS = ("paper", "spring")
 BRANCHES = ("all", "heating", "cooling")
 MAX_EVALUATIONS = 400  # residual evaluations of the spring fit (progress bar total)
@@ -75,12 +74,12 @@ def read_bench_csv(path: Path) -> BenchData:
             header = fh.readline().strip().split(",")
     except FileNotFoundError:
         raise ConfigError(f"DATA: file {str(path)!r} not found") from None
-    missing = [c for c in COLUMNS if c not in header]
+    missing = [c for c in BENCH_COLUMNS if c not in header]
     if missing:
         raise ConfigError(f"DATA: {path} lacks column(s) {', '.join(missing)}; "
-                          f"allowed: a CSV with {', '.join(COLUMNS)}")
+                          f"allowed: a CSV with {', '.join(BENCH_COLUMNS)}")
     try:
-        table = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(c) for c in COLUMNS], ndmin=2)
+        table = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(c) for c in BENCH_COLUMNS], ndmin=2)
     except ValueError as exc:
         raise ConfigError(f"DATA: {path} has a non-numeric value ({exc}); allowed: numbers only") from None
     if table.shape[0] < 10 or not np.all(np.isfinite(table)):
@@ -234,10 +233,7 @@ def toml_snippet(result: FitResult) -> str:
 
 def plot_fit(data: BenchData, predicted: np.ndarray, mask: np.ndarray, result: FitResult, path: Path) -> None:
     """Measured (dots) and fitted (lines) strain against temperature and against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for k, idx in enumerate(data.runs()):
@@ -258,7 +254,6 @@ def plot_fit(data: BenchData, predicted: np.ndarray, mask: np.ndarray, result: F
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     outputs.save_figure(fig, path)
-    plt.close(fig)
 
 
 def run_fit(args: argparse.Namespace) -> int:

@@ -122,10 +122,7 @@ def write_sweep_csv(path: Path, result: SweepResult) -> None:
 
 def plot_heatmap(path: Path, result: SweepResult, params: Params) -> None:
     """Per-cycle displacement over forward (x) and backward (y) static coefficient."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = outputs.pyplot()
 
     d = result.displacement_mm
     fig, ax = plt.subplots(figsize=(6.5, 5))
@@ -153,4 +150,3 @@ def plot_heatmap(path: Path, result: SweepResult, params: Params) -> None:
     ax.set_title(f"{params.surface.name}: {run.current_a:g} A, duty {run.duty:g}, period {run.period_s:g} s, "
                  f"{run.cycles} cycle(s)", fontsize=9)
     outputs.save_figure(fig, path)
-    plt.close(fig)
