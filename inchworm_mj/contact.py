@@ -8,8 +8,8 @@ the law and is applied here, each step, at the foot's contact point as an extern
 
 Per step (inside the per-step hook, after collision detection, before the solve): the contact
 point moves with the foot's material point there, v + w x r, over one step; the law updates the
-element deflections with that displacement, the last step's normal load (the foot's ``contact``
-sensor) and the contact point's speed (Stribeck), and returns the force. Because the force is a
+element deflections and their tips' contact ages with that displacement and the last step's
+normal load (the foot's ``contact`` sensor), and returns the force. Because the force is a
 function of the displacement history, a held foot does not creep: it sits where its bristles'
 elastic force balances the load.
 
@@ -29,6 +29,7 @@ from inchworm_mj.friction import SoleLaw, _native, sole_step
 from inchworm_mj.params import ConfigError, FootFriction
 
 ROLL_CHECK_STEPS = 10  # how often (steps) the contact point is re-read from the contacts
+SETTLED_AGE_S = 3600.0  # the tips' contacts when a run starts: set down an hour ago, aged to static friction
 
 
 def check_step(law: SoleLaw, foot_mass_kg: float, timestep_s: float) -> None:
@@ -47,11 +48,11 @@ def check_step(law: SoleLaw, foot_mass_kg: float, timestep_s: float) -> None:
 
 
 @_native(cache=True)
-def foot_step(z: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
+def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
               kinetic: tuple[float, float, float], local: np.ndarray, pos: np.ndarray, mat: np.ndarray,
               cvel: np.ndarray, root_com: np.ndarray, com: np.ndarray, contact_forces: np.ndarray,
-              load: np.ndarray, xfrc: np.ndarray, dt: float, load_gain: float, stribeck_speed: float,
-              damping_rate: float) -> int:
+              load: np.ndarray, xfrc: np.ndarray, dt: float, load_gain: float, memory_m: float,
+              heal_s: float, damping_rate: float) -> int:
     """One step of a foot's sole (:func:`sole_step`) at its contact point; returns how many elements slide.
 
     The contact point is ``local`` (foot frame) placed by the foot's ``pos`` and row-major ``mat``; it moves
@@ -77,8 +78,8 @@ def foot_step(z: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, 
         normal += contact_forces[i, 0]
     tips = normal if math.isnan(load[0]) else load[0] + load_gain * (normal - load[0])
     load[0] = tips
-    fx, fy, sliding = sole_step(z, k, w, static, kinetic, vx * dt, vy * dt, tips, math.hypot(vx, vy),
-                                stribeck_speed, damping_rate)
+    fx, fy, sliding = sole_step(z, age, k, w, static, kinetic, vx * dt, vy * dt, tips, dt, memory_m, heal_s,
+                                damping_rate)
     xfrc[0], xfrc[1], xfrc[2] = fx, fy, 0.0
     xfrc[3], xfrc[4], xfrc[5] = -rz * fy, rz * fx, rx * fy - ry * fx
     return sliding
@@ -88,7 +89,7 @@ class BristledFoot:
     """One foot named ``name`` (geom ``{name}_foot``, site ``{name}_sole``, sensor ``{name}_contact``)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, name: str, friction: FootFriction,
-                 law: SoleLaw, stribeck_speed_m_s: float) -> None:
+                 law: SoleLaw) -> None:
         def idx(obj: mujoco.mjtObj, suffix: str) -> int:
             i = mujoco.mj_name2id(model, obj, f"{name}_{suffix}")
             if i < 0:
@@ -98,6 +99,7 @@ class BristledFoot:
         self._static, self._kinetic = tuple(friction.static), tuple(friction.kinetic)
         self._k, self._w = np.ascontiguousarray(law.k, dtype=float), np.ascontiguousarray(law.w, dtype=float)
         self.z = np.zeros((len(law.k), 2))  # element deflections (m)
+        self.age = np.full(len(law.k), SETTLED_AGE_S)  # age of each element's tip contacts (s)
         self._dt = float(model.opt.timestep)
         self._damping_rate = law.damping_time_s / self._dt
         # the tips' share of the normal load follows the foot's through the bristles' own viscoelastic
@@ -105,7 +107,7 @@ class BristledFoot:
         # normal force does not move every element's slip limit at once
         self._load_gain = self._dt / (self._dt + law.damping_time_s)
         self._load = np.array([math.nan])  # the tips' normal load (N), lagging the contact's; NaN: no step yet
-        self._stribeck = stribeck_speed_m_s
+        self._memory, self._heal = law.memory_m, law.heal_s
         self.sliding = False  # gross sliding: every element at its limit
         self._steps = 0
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
@@ -135,7 +137,8 @@ class BristledFoot:
         if self._steps % ROLL_CHECK_STEPS == 0:
             self._follow_contacts(d)
         self._steps += 1
-        sliding = foot_step(self.z, self._k, self._w, self._static, self._kinetic, self._local, self._body_pos,
+        sliding = foot_step(self.z, self.age, self._k, self._w, self._static, self._kinetic, self._local, self._body_pos,
                             self._body_mat, self._cvel, self._root_com, self._com, self._contact_forces, self._load,
-                            self._xfrc, self._dt, self._load_gain, self._stribeck, self._damping_rate)
+                            self._xfrc, self._dt, self._load_gain, self._memory, self._heal,
+                            self._damping_rate)
         self.sliding = sliding == len(self._k)

@@ -8,8 +8,10 @@ sideways value, so any direction gets a well-defined limit.
 The sole is a generalised Maxwell-slip (Iwan) model (Al-Bender, Lampaert and Swevers 2004,
 2005): ``n`` elastic elements in parallel, each a spring of stiffness ``k_i`` (a group of
 bristles bending) whose tip slides once its force reaches its share ``w_i`` of the slip force,
-``w_i mu(u, v) N``, with ``u`` the direction the element is dragged in and ``mu`` falling from
-static to kinetic with speed (Stribeck). The state is each element's deflection ``z_i`` (a 2-D
+``w_i mu(u, theta_i) N``, with ``u`` the direction the element is dragged in and ``mu`` set by the age
+``theta_i`` of its tips' contacts (rate-and-state friction with the aging law, Dieterich 1979, Ruina
+1983): a contact at rest ages and strengthens towards static; sliding renews it over the memory length
+D_c, so in steady sliding at speed v it is D_c / v old and the coefficient follows a Stribeck curve. The state is each element's deflection ``z_i`` (a 2-D
 vector, m); the force on the foot is ``-sum k_i z_i``. Below breakaway the foot deflects
 elastically (pre-sliding, no creep: the force is a function of the displacement history, not of
 velocity); in gross sliding every element sits at its limit and the force is ``mu(u, v) N``
@@ -50,16 +52,31 @@ def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: f
 
 
 @_native(cache=True)
-def stribeck_coefficient(static: tuple[float, float, float], kinetic: tuple[float, float, float], ux: float,
-                         uy: float, speed: float, stribeck_speed: float) -> float:
-    """Friction coefficient for sliding along (ux, uy) at ``speed`` (m/s): a Stribeck curve.
+def aged_coefficient(static: tuple[float, float, float], kinetic: tuple[float, float, float], ux: float,
+                     uy: float, age_s: float, heal_s: float) -> float:
+    """Friction coefficient for sliding along (ux, uy) of contacts ``age_s`` old (s).
 
-    mu = mu_k + (mu_s - mu_k) exp(-(v / v_s)^2): static at zero speed, kinetic well above the
-    Stribeck speed v_s, so breaking away does not drop the force at once.
+    mu = mu_k + (mu_s - mu_k) theta / (theta + t_h): kinetic for fresh contacts, static once they have
+    aged well past the healing time t_h (``heal_s``). In steady sliding at speed v the age is D_c / v
+    (:func:`contact_age`), so mu = mu_k + (mu_s - mu_k) / (1 + v / v_s), a Stribeck curve with
+    v_s = D_c / t_h.
     """
     mu_k = directional_coefficient(kinetic, ux, uy)
-    mu_s = directional_coefficient(static, ux, uy)
-    return mu_k + (mu_s - mu_k) * math.exp(-((speed / stribeck_speed) ** 2))
+    return mu_k + (directional_coefficient(static, ux, uy) - mu_k) * age_s / (age_s + heal_s)
+
+
+@_native(cache=True)
+def contact_age(age_s: float, slip_m: float, dt: float, memory_m: float) -> float:
+    """Age (s) of a tip's contacts after a step ``dt`` (s) in which it slid ``slip_m`` (m).
+
+    The aging law d theta / dt = 1 - v theta / D_c (Ruina 1983), integrated exactly at the step's
+    constant slip speed v = slip / dt: theta relaxes towards D_c / v over a slip of D_c; at rest it grows by dt.
+    """
+    decay = slip_m / memory_m
+    if decay < 1e-12:
+        return age_s + dt
+    fade = math.exp(-decay)
+    return age_s * fade + dt * (1.0 - fade) / decay
 
 
 # -- what the sole is made of -----------------------------------------------------------------
@@ -96,12 +113,21 @@ class SoleLaw:
     """The Maxwell-slip elements of one sole: stiffness ``k`` (N/m) and slip-force share ``w`` of each.
 
     ``k`` sums to the sole's tangential stiffness; ``w`` sums to 1. ``damping_time_s``: the elastic
-    elements' Kelvin-Voigt retardation time (their damping is ``k_i`` times it).
+    elements' Kelvin-Voigt retardation time (their damping is ``k_i`` times it). ``memory_m``: the
+    tips' memory length D_c (m); ``stribeck_speed_m_s``: the speed v_s (m/s) at which steady sliding
+    has lost half the static-kinetic difference (healing time D_c / v_s).
     """
 
     k: np.ndarray
     w: np.ndarray
     damping_time_s: float
+    memory_m: float = 1e-4
+    stribeck_speed_m_s: float = 1e-3
+
+    @property
+    def heal_s(self) -> float:
+        """Healing time t_h = D_c / v_s (s): contacts at rest regain half the static excess in it."""
+        return self.memory_m / self.stribeck_speed_m_s
 
     @classmethod
     def from_params(cls, params: Params) -> "SoleLaw":
@@ -113,7 +139,8 @@ class SoleLaw:
         k_total = sole.bristles * bristle_stiffness(body.young_pa, sole.bristle_length_m, sole.bristle_base_radius_m,
                                                     sole.bristle_tip_radius_m)
         share = 1.0 + sole.load_spread * (2.0 * (np.arange(n) + 0.5) / n - 1.0)
-        return cls(np.full(n, k_total / n), share / share.sum(), body.viscous_time_s)
+        return cls(np.full(n, k_total / n), share / share.sum(), body.viscous_time_s, sole.slip_memory_m,
+                   params.contact.stribeck_speed_m_s)
 
     @property
     def stiffness_n_m(self) -> float:
@@ -145,16 +172,17 @@ class SoleLaw:
 
 
 @_native(cache=True)
-def sole_step(z: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
-              kinetic: tuple[float, float, float], dx: float, dy: float, normal_n: float, speed: float,
-              stribeck_speed: float, damping_rate: float) -> tuple[float, float, int]:
-    """Move the contact point by (dx, dy) (m): update the element deflections ``z`` (n x 2, m) in place.
+def sole_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
+              kinetic: tuple[float, float, float], dx: float, dy: float, normal_n: float, dt: float,
+              memory_m: float, heal_s: float, damping_rate: float) -> tuple[float, float, int]:
+    """Move the contact point by (dx, dy) (m) over ``dt`` (s): update the element deflections ``z``
+    (n x 2, m) and their tips' contact ages ``age`` (n, s) in place.
 
     Each element: elastic predictor z + d, then radial return onto its slip limit
-    ``w_i mu(u, v) N / k_i`` along its drag direction u (the element slides, its force stays at the
-    limit). Returns the force on the foot (N): ``-sum k_i z_i``, plus for the elements whose tips hold
-    their Kelvin-Voigt damping ``-damping_rate k_i d`` (``damping_rate`` = retardation time / step);
-    and how many elements slide.
+    ``w_i mu(u, theta_i) N / k_i`` along its drag direction u (:func:`aged_coefficient` at the age the
+    step starts with); the distance its tips slide ages them (:func:`contact_age`). Returns the force
+    on the foot (N): ``-sum k_i z_i``, plus for the elements whose tips hold their Kelvin-Voigt damping
+    ``-damping_rate k_i d`` (``damping_rate`` = retardation time / step); and how many elements slide.
     """
     fx = fy = 0.0
     sliding = 0
@@ -162,14 +190,16 @@ def sole_step(z: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, 
     for i in range(len(k)):
         zx, zy = z[i, 0] + dx, z[i, 1] + dy
         size = math.hypot(zx, zy)
-        bound = w[i] * stribeck_coefficient(static, kinetic, zx, zy, speed, stribeck_speed) * load / k[i]
+        bound = w[i] * aged_coefficient(static, kinetic, zx, zy, age[i], heal_s) * load / k[i]
         if size > bound:  # the tip slides: its force is the limit
             scale = bound / size
             zx, zy = zx * scale, zy * scale
+            age[i] = contact_age(age[i], size - bound, dt, memory_m)
             sliding += 1
             fx -= k[i] * zx
             fy -= k[i] * zy
         else:  # the tip holds: the bristles bend with the foot, elastic and viscous
+            age[i] += dt
             fx -= k[i] * (zx + damping_rate * dx)
             fy -= k[i] * (zy + damping_rate * dy)
         z[i, 0], z[i, 1] = zx, zy

@@ -108,6 +108,7 @@ class SoleParams:
     load_spread: float = _nonneg()
     max_anisotropy: float = _nonneg()
     tip_fraction: float = _fraction()
+    slip_memory_m: float = _positive()
 
     def __post_init__(self) -> None:
         _check_rules(self, "sole")

@@ -77,9 +77,8 @@ class Simulation:
         self._actuator = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "sma")
         self._act_adr = int(m.actuator_actadr[self._actuator])
         self._root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
-        c = params.contact
         law = SoleLaw.from_params(params)
-        self._feet = [BristledFoot(m, self.data, name, params.surface.foot(name), law, c.stribeck_speed_m_s)
+        self._feet = [BristledFoot(m, self.data, name, params.surface.foot(name), law)
                       for name in ("rear", "front")]
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)

@@ -22,8 +22,10 @@ from inchworm_mj.params import Params
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "sideways": (0.0, 1.0)}
 PULL_HEIGHT_M = 0.001  # the pull acts 1 mm above the sole, so the cube does not tip
-SLIDE_DISTANCE_M = 2e-3  # a ramp ends after 2 mm of gross sliding
-RAMP_TIME_S = 20.0  # a ramp reaches the static limit in this time (slow: pre-sliding speeds stay far below the Stribeck speed)
+SLIDE_DISTANCE_M = 6e-3  # a ramp ends after 6 mm of gross sliding
+KINETIC_AFTER_M = 3e-3  # kinetic friction is read past 3 mm of sliding: the aged contacts of the start are renewed
+# by then (20 memory lengths) and the block slides far above the Stribeck speed
+RAMP_TIME_S = 20.0  # a ramp reaches the static limit in this time (slow: the foot's contacts stay aged, static)
 LOOP_FRACTION = 0.9  # a loop's force amplitude, as a fraction of the smaller static limit on its axis: past the
 # 0.76 at which the least loaded bristle group slides (load spread 0.3), so the loop shows micro-slip hysteresis
 
@@ -65,8 +67,7 @@ class FootBlock:
         self.data = mujoco.MjData(self.model)
         self.friction = params.surface.foot(foot)
         self.law = SoleLaw.from_params(params)
-        self.foot = BristledFoot(self.model, self.data, "rear", self.friction, self.law,
-                                 params.contact.stribeck_speed_m_s)
+        self.foot = BristledFoot(self.model, self.data, "rear", self.friction, self.law)
         self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
         self._force_at: Callable[[float], float] = lambda t: 0.0
@@ -123,7 +124,7 @@ class FootBlock:
 
 def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | None = None,
          record_hz: float = 500.0) -> RampResult:
-    """Pull with a force rising at ``rate_n_s`` (default: the static limit in RAMP_TIME_S) until it slides 2 mm.
+    """Pull with a force rising at ``rate_n_s`` (default: the static limit in RAMP_TIME_S) until it slides 6 mm.
 
     Breakaway is the first step in gross sliding (every element of the sole at its limit); the
     pre-sliding displacement is the travel up to it.
@@ -146,8 +147,8 @@ def ramp(params: Params, direction: str, foot: str = "rear", rate_n_s: float | N
         raise RuntimeError(f"the block did not slide {direction} under {rows[-1][1]:.4f} N")
     t, force, travel = (np.array(c) for c in list(zip(*rows))[:3])
     breakaway, presliding = float(force[start]), float(travel[start])
-    # kinetic: m a = F - mu_k N over the sliding part, from a quadratic fit of travel(t)
-    sl = slice(start + 1, len(t))
+    # kinetic: m a = F - mu_k N over the renewed sliding part, from a quadratic fit of travel(t)
+    sl = slice(start + int(np.argmax(travel[start:] - presliding > KINETIC_AFTER_M)), len(t))
     accel = 2.0 * np.polyfit(t[sl], travel[sl], 2)[0]
     mass = block.weight_n / -block.model.opt.gravity[2]
     kinetic = float(np.mean(force[sl]) - mass * accel) / block.weight_n

@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from inchworm_mj.friction import (SoleLaw, bristle_stiffness, directional_coefficient, engaged_coefficients,
-                                  sole_step, stribeck_coefficient)
+from inchworm_mj.friction import (SoleLaw, aged_coefficient, bristle_stiffness, contact_age, directional_coefficient,
+                                  engaged_coefficients, sole_step)
 from inchworm_mj.params import load_params
 from inchworm_mj.tribometer import DIRECTIONS, creep_speed, loop, ramp
 
 STATIC, KINETIC = (0.6, 1.5, 1.0), (0.5, 1.2, 0.8)
-STRIBECK = 1e-3  # m/s
+MEMORY = 1.4e-4  # m, the tips' memory length D_c
+STATIC_AGE, FRESH_AGE = 1e-12, 1e12  # healing times (s) that keep every contact static / kinetic
 # a sole of 4 equal elements, 40 N/m in all, load shares 0.1 .. 0.4
 LAW = SoleLaw(k=np.full(4, 10.0), w=np.array([0.1, 0.2, 0.3, 0.4]), damping_time_s=0.0)
 N = 0.04  # normal load, N
@@ -31,14 +32,17 @@ FOOT_MASS = 1070.0 * 0.01**3  # kg: a 10 mm silicone cube
 G = 9.81
 
 
-def drive(law: SoleLaw, path: list[tuple[float, float]], static=STATIC, kinetic=KINETIC, normal=N, speed=0.0):
-    """Move the contact point along ``path`` (m, 2-D points from the origin); the force after each point."""
+def drive(law: SoleLaw, path: list[tuple[float, float]], static=STATIC, kinetic=KINETIC, normal=N, heal_s=STATIC_AGE,
+          dt=1.0, age_s=1e6):
+    """Move the contact point along ``path`` (m, 2-D points from the origin), one point per ``dt`` (s),
+    from contacts ``age_s`` old; the force after each point."""
     z = np.zeros((len(law.k), 2))
+    age = np.full(len(law.k), age_s)
     last = np.zeros(2)
     forces = []
     for point in path:
         d = np.asarray(point) - last
-        fx, fy, _ = sole_step(z, law.k, law.w, static, kinetic, d[0], d[1], normal, speed, STRIBECK, 0.0)
+        fx, fy, _ = sole_step(z, age, law.k, law.w, static, kinetic, d[0], d[1], normal, dt, MEMORY, heal_s, 0.0)
         forces.append((fx, fy))
         last = np.asarray(point, dtype=float)
     return np.array(forces)
@@ -56,11 +60,67 @@ def test_coefficient_by_direction() -> None:
     assert directional_coefficient(STATIC, 1.0, 1.0) == pytest.approx(1.0 / math.sqrt(0.5 / 0.36 + 0.5 / 1.0))
 
 
-def test_stribeck_curve_falls_from_static_to_kinetic() -> None:
-    mus = [stribeck_coefficient(STATIC, KINETIC, 1.0, 0.0, v, STRIBECK) for v in (0.0, 0.5e-3, 1e-3, 3e-3)]
-    assert mus[0] == 0.6 and mus[-1] == pytest.approx(0.5, abs=1e-4)
-    assert mus == sorted(mus, reverse=True)
-    assert mus[2] == pytest.approx(0.5 + 0.1 / math.e)
+def test_contact_age_integrates_the_aging_law() -> None:
+    """d theta / dt = 1 - v theta / D_c (Ruina 1983), integrated numerically, against the exact step."""
+    from scipy.integrate import solve_ivp
+    for theta0, v, dt in ((5.0, 2e-3, 1e-3), (0.01, 1e-4, 0.5), (1e3, 0.05, 0.01), (0.2, 0.0, 0.3)):
+        ode = solve_ivp(lambda _t, th: 1.0 - v * th / MEMORY, (0.0, dt), [theta0], rtol=1e-11, atol=1e-14)
+        assert contact_age(theta0, v * dt, dt, MEMORY) == pytest.approx(ode.y[0, -1], rel=1e-8)
+
+
+def test_aged_coefficient_runs_from_kinetic_to_static() -> None:
+    """Fresh contacts slide at mu_k, aged ones hold at mu_s, contacts as old as the healing time halfway."""
+    assert aged_coefficient(STATIC, KINETIC, 1.0, 0.0, 0.0, 0.14) == 0.5
+    assert aged_coefficient(STATIC, KINETIC, 1.0, 0.0, 1e9, 0.14) == pytest.approx(0.6)
+    assert aged_coefficient(STATIC, KINETIC, -1.0, 0.0, 0.14, 0.14) == pytest.approx(0.5 * (1.5 + 1.2))
+
+
+def test_steady_sliding_follows_a_stribeck_curve() -> None:
+    """Dragged at a steady speed v for many memory lengths, the sole slides at mu_k + (mu_s - mu_k) / (1 + v / v_s),
+    v_s = D_c / t_h: half the static excess is left at v = v_s, nearly all of it at v << v_s, none at v >> v_s."""
+    heal = 0.14  # s: v_s = 1 mm/s
+    for v, excess in ((1e-3, 0.5), (1e-5, 1.0 / 1.01), (0.1, 1.0 / 101.0)):
+        dt = 1e-5 / v  # 10 um a step, 5 mm in all: 36 memory lengths
+        f = drive(LAW, line(0.0, 5e-3, 501), heal_s=heal, dt=dt)[-1, 0]
+        assert -f / N == pytest.approx(0.5 + 0.1 * excess, rel=1e-3)
+
+
+def test_static_friction_grows_with_hold_time() -> None:
+    """Slide, stop, hold for t, pull again: the breakaway peak rises with t towards mu_s N (aging;
+    Dieterich 1972), from the age D_c / v the sliding left: theta = D_c / v + t."""
+    heal, v, step = 0.14, 1e-3, 1e-5
+    peaks = []
+    for hold in (0.0, 0.14, 1.4, 14.0):
+        path = line(0.0, 5e-3, 501) + [(5e-3, 0.0)] + line(5e-3, 6e-3, 101)
+        dts = [step / v] * 500 + [hold] + [step / v] * 100
+        z, age = np.zeros((4, 2)), np.full(4, 10.0)  # aged 10 s: forgotten after ln(10 / 0.14) = 4.3 D_c of slip
+        last, forces = 0.0, []
+        for (x, _), dt in zip(path, dts):
+            forces.append(-sole_step(z, age, LAW.k, LAW.w, STATIC, KINETIC, x - last, 0.0, N, max(dt, 1e-9), MEMORY,
+                                     heal, 0.0)[0])
+            last = x
+        peaks.append(max(forces[501:]))
+        theta = MEMORY / v + hold
+        assert peaks[-1] / N == pytest.approx(0.5 + 0.1 * theta / (theta + heal), rel=2e-3)
+    assert peaks == sorted(peaks)
+
+
+def test_sliding_is_steady_where_the_bristles_outweigh_the_weakening() -> None:
+    """A block on one element, pulled through a stiff spring at constant speed: with k D_c well above
+    (mu_s - mu_k) N / 4 (the critical stiffness of the aging law at v = v_s, Ruina 1983) the force
+    settles without stick-slip."""
+    heal = 0.14
+    k = 10.0  # N/m: k D_c = 1.4 mN against (0.6 - 0.5) N / 4 = 1 mN
+    z, age = np.zeros((1, 2)), np.full(1, 1e6)
+    forces = []
+    x = 0.0
+    for _ in range(20000):  # 1 mm/s for 20 s: 1 ms steps
+        forces.append(-sole_step(z, age, np.array([k]), np.array([1.0]), STATIC, KINETIC, 1e-6, 0.0, N, 1e-3, MEMORY,
+                                 heal, 0.0)[0])
+        x += 1e-6
+    tail = np.array(forces[10000:])
+    assert np.ptp(tail) < 1e-3 * tail.mean()
+    assert tail.mean() / N == pytest.approx(0.55, rel=1e-3)
 
 
 def test_tapered_bristle_stiffness_is_the_beam_integral() -> None:
@@ -122,8 +182,8 @@ def test_steady_sliding_opposes_the_motion_at_the_limit_in_every_direction() -> 
     for angle in np.radians([0, 30, 90, 135, 180, 250]):
         u = np.array([math.cos(angle), math.sin(angle)])
         path = [tuple(u * s) for s in np.linspace(0.0, 5e-3, 200)[1:]]
-        for speed, coeffs in ((0.0, STATIC), (1.0, KINETIC)):  # 1 m/s: far above the Stribeck speed
-            f = drive(LAW, path, speed=speed)[-1]
+        for heal, coeffs in ((STATIC_AGE, STATIC), (FRESH_AGE, KINETIC)):  # contacts that heal at once / never
+            f = drive(LAW, path, heal_s=heal)[-1]
             mu = directional_coefficient(coeffs, u[0], u[1])
             assert np.linalg.norm(f) == pytest.approx(mu * N, rel=1e-9)
             assert np.dot(f, u) == pytest.approx(-mu * N, rel=1e-9)  # exactly against the motion

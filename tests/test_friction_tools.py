@@ -96,30 +96,30 @@ def _example() -> tuple[tuple[float, float], object]:
     return truth, load_params(DATA / "example_trace.toml", surface_file=DATA / "example_surface.toml")
 
 
-def test_a_trace_pins_the_ratio_not_the_level() -> None:
-    """With compliant soles a 5 % change of either coefficient alone moves a 1 Hz trace of the example
-    drive by several camera-and-ruler readings (0.05 mm); scaling both together hardly moves it. A
-    trace therefore pins backward/forward, and the level must come from a drag test."""
+def test_what_a_trace_carries() -> None:
+    """With compliant soles whose holding foot holds, a 1 Hz trace of the example drive carries the
+    forward coefficient (the sliding foot's force sets how far the holding foot's bristles bend) more
+    than the backward one (the holding foot stays below its limit, so its limit barely shows), and a
+    backward below forward (the ratchet reversed) moves it by millimetres."""
     truth, params = _example()
-    pairs = [truth, (truth[0] * 1.05, truth[1]), (truth[0], truth[1] * 1.05), (truth[0] * 1.05, truth[1] * 1.05)]
+    pairs = [truth, (truth[0] * 1.05, truth[1]), (truth[0], truth[1] * 1.05), (truth[0], truth[0] * 0.9)]
     outs = friction.run_serial([params.replace_run(surface=friction.with_coefficients(params.surface, *c))
                                 for c in pairs], True)
     t = np.arange(0.0, outs[0]["t_s"][-1], 1.0)
     feet = [np.r_[tr.rear_x_m - tr.rear_x_m[0], tr.front_x_m - tr.front_x_m[0]] * 1e3
             for tr in (friction.trace_of(o, t) for o in outs)]
     rms = [float(np.sqrt(np.mean((f - feet[0]) ** 2))) for f in feet[1:]]
-    assert min(rms[:2]) > 4 * friction.TRACE_NOISE_MM
-    assert rms[2] < 0.25 * min(rms[:2])
+    assert rms[0] > friction.TRACE_NOISE_MM > rms[1] > 0.1 * friction.TRACE_NOISE_MM
+    assert rms[2] > 20 * friction.TRACE_NOISE_MM
 
 
 def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) -> None:
     """A trace the simulator makes on the example board, sampled at 1 Hz like a camera and ruler, fitted
-    through the command line. The trace pins backward/forward and only weakly the level (previous
-    test; an unbounded fit ends 4-5 % low in both, docs/friction.md), so the forward coefficient is
-    bounded to +-2.5 % as a drag test of the foot would give it, backward only by the band the sole
-    allows (0.35-0.635). No backward grid point is within 5 % of the truth, so the least-squares
-    refinement is what is tested. Backward comes back within 5 % and the ratio within 2 %; the fit
-    reports its (linearised) 95 % intervals.
+    through the command line. The forward coefficient is bounded to +-2.5 % as a drag test of the foot
+    would give it, backward only by the band the sole allows (0.35-0.635); no backward grid point is
+    within 5 % of the truth, so the least-squares refinement is what is tested. The trace carries
+    backward weakly (previous test): it comes back within 10 % (measured -5.6 %, docs/friction.md), and
+    the fit says so: the truth lies inside its reported 95 % intervals, backward's the wider.
 
     The shipped ``example_trace.csv`` is this trace as made when it was committed; the test makes it
     afresh so that it always matches the current model.
@@ -149,9 +149,9 @@ def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) ->
     diff = [cols[f"fitted_{w}_x_mm"] - cols[f"fitted_{w}_x_mm"][0] - cols[f"measured_{w}_x_mm"]
             + cols[f"measured_{w}_x_mm"][0] for w in ("rear", "front")]
     assert np.sqrt(np.mean(np.r_[diff[0], diff[1]] ** 2)) == pytest.approx(fit["residual"], abs=1e-3)
-    assert fit["backward"] == pytest.approx(truth[1], rel=0.05)
-    assert fit["backward"] / fit["forward"] == pytest.approx(truth[1] / truth[0], rel=0.02)
-    assert 0 < fit["forward_ci95"] < (fb[1] - fb[0]) / 2 and 0 < fit["backward_ci95"] < (bb[1] - bb[0]) / 2
+    assert fit["backward"] == pytest.approx(truth[1], rel=0.10)
+    assert abs(fit["forward"] - truth[0]) < fit["forward_ci95"] and abs(fit["backward"] - truth[1]) < fit["backward_ci95"]
+    assert fit["forward_ci95"] / truth[0] < fit["backward_ci95"] / truth[1] < (bb[1] - bb[0]) / 2 / truth[1]
 
 
 def test_tune_to_a_target_displacement(tmp_path: Path) -> None:
