@@ -11,13 +11,14 @@ bristles bending) whose tip slides once its force reaches its share ``w_i`` of t
 ``w_i mu(u, theta_i) N``, with ``u`` the direction the element is dragged in and ``mu`` set by the age
 ``theta_i`` of its tips' contacts (rate-and-state friction with the aging law, Dieterich 1979, Ruina
 1983): a contact at rest ages and strengthens towards static; sliding renews it over the memory length
-D_c, so in steady sliding at speed v it is D_c / v old and the coefficient follows a Stribeck curve. The state is each element's deflection ``z_i`` (a 2-D
-vector, m); the force on the foot is ``-sum k_i z_i``. Below breakaway the foot deflects
-elastically (pre-sliding, no creep: the force is a function of the displacement history, not of
-velocity); in gross sliding every element sits at its limit and the force is ``mu(u, v) N``
-opposite the sliding direction. The update is rate-independent and exact for piecewise-linear
-elements (elastic predictor, radial return onto the limit), so the virgin curve, the Masing rule
-and closed hysteresis loops hold exactly.
+D_c, so in steady sliding at speed v it is D_c / v old and the coefficient follows a Stribeck
+curve. The state is each element's deflection ``z_i`` (a 2-D vector, m) and its tips' age
+``theta_i`` (s); the force on the foot is ``-sum k_i z_i``. Below breakaway the foot deflects
+elastically (pre-sliding, no creep: a holding element's force is a function of the displacement,
+not of velocity or time); in gross sliding every element sits at its limit and the force is
+``mu(u, theta) N`` opposite the sliding direction. The update is exact for piecewise-linear elements
+(elastic predictor, radial return onto the limit), so with the limits fixed (contacts kept static
+or kinetic) the virgin curve, the Masing rule and closed hysteresis loops hold exactly.
 """
 
 from __future__ import annotations
