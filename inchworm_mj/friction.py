@@ -122,8 +122,8 @@ class SoleLaw:
     k: np.ndarray
     w: np.ndarray
     damping_time_s: float
-    memory_m: float = 1e-4
-    stribeck_speed_m_s: float = 1e-3
+    memory_m: float
+    stribeck_speed_m_s: float
 
     @property
     def heal_s(self) -> float:

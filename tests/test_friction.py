@@ -22,7 +22,8 @@ STATIC, KINETIC = (0.6, 1.5, 1.0), (0.5, 1.2, 0.8)
 MEMORY = 1.4e-4  # m, the tips' memory length D_c
 STATIC_AGE, FRESH_AGE = 1e-12, 1e12  # healing times (s) that keep every contact static / kinetic
 # a sole of 4 equal elements, 40 N/m in all, load shares 0.1 .. 0.4
-LAW = SoleLaw(k=np.full(4, 10.0), w=np.array([0.1, 0.2, 0.3, 0.4]), damping_time_s=0.0)
+LAW = SoleLaw(k=np.full(4, 10.0), w=np.array([0.1, 0.2, 0.3, 0.4]), damping_time_s=0.0, memory_m=MEMORY,
+              stribeck_speed_m_s=1e-3)
 N = 0.04  # normal load, N
 
 # Shore 10A silicone and the documented bristle geometry (models/params.toml [sole], docs/friction.md)
@@ -145,6 +146,17 @@ def test_the_built_in_sole_is_its_bristles() -> None:
     assert law.stiffness_n_m == pytest.approx(BRISTLES * per_bristle, rel=1e-6)
     assert 40.0 < law.stiffness_n_m < 75.0  # the issue's estimate for 25-50 bristles
     assert law.w.sum() == pytest.approx(1.0)
+
+
+def test_the_tips_memory_is_their_contact_diameter() -> None:
+    """sole.slip_memory_m is D_c ~ the contact size: the Hertz contact diameter 2 (3 F R / 4 E*)^(1/3) of a
+    tip of radius 0.1 mm under its share of the robot's 8.3 g (81.6 mN on 2 x 36 bristles), E* = 4 E / 3
+    for incompressible silicone (Johnson 1985)."""
+    per_tip = 81.6e-3 / (2 * BRISTLES)
+    diameter = 2.0 * (3.0 * per_tip * TIP_R / (4.0 * (4.0 / 3.0) * E_SILICONE)) ** (1.0 / 3.0)
+    p = load_params()
+    assert SoleLaw.from_params(p).memory_m == pytest.approx(diameter, rel=0.05)
+    assert SoleLaw.from_params(p).heal_s == pytest.approx(diameter / 1e-3, rel=0.05)  # v_s 1 mm/s
 
 
 def test_virgin_curve_is_the_sum_of_clipped_elements() -> None:
