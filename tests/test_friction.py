@@ -20,7 +20,7 @@ from inchworm_mj.tribometer import DIRECTIONS, creep_speed, loop, ramp
 
 STATIC, KINETIC = (0.6, 1.5, 1.0), (0.5, 1.2, 0.8)
 MEMORY = 1.4e-4  # m, the tips' memory length D_c
-STATIC_AGE, FRESH_AGE = 1e-12, 1e12  # healing times (s) that keep every contact static / kinetic
+HEAL_AT_ONCE, HEAL_NEVER = 1e-12, 1e12  # healing times (s) that keep every contact static / kinetic
 # a sole of 4 equal elements, 40 N/m in all, load shares 0.1 .. 0.4
 LAW = SoleLaw(k=np.full(4, 10.0), w=np.array([0.1, 0.2, 0.3, 0.4]), damping_time_s=0.0, memory_m=MEMORY,
               stribeck_speed_m_s=1e-3)
@@ -33,7 +33,7 @@ FOOT_MASS = 1070.0 * 0.01**3  # kg: a 10 mm silicone cube
 G = 9.81
 
 
-def drive(law: SoleLaw, path: list[tuple[float, float]], static=STATIC, kinetic=KINETIC, normal=N, heal_s=STATIC_AGE,
+def drive(law: SoleLaw, path: list[tuple[float, float]], static=STATIC, kinetic=KINETIC, normal=N, heal_s=HEAL_AT_ONCE,
           dt=1.0, age_s=1e6):
     """Move the contact point along ``path`` (m, 2-D points from the origin), one point per ``dt`` (s),
     from contacts ``age_s`` old; the force after each point."""
@@ -107,18 +107,16 @@ def test_static_friction_grows_with_hold_time() -> None:
 
 
 def test_sliding_is_steady_where_the_bristles_outweigh_the_weakening() -> None:
-    """A block on one element, pulled through a stiff spring at constant speed: with k D_c well above
+    """One element of stiffness k whose base is driven at constant speed (a spring-slider): with k D_c well above
     (mu_s - mu_k) N / 4 (the critical stiffness of the aging law at v = v_s, Ruina 1983) the force
     settles without stick-slip."""
     heal = 0.14
     k = 10.0  # N/m: k D_c = 1.4 mN against (0.6 - 0.5) N / 4 = 1 mN
     z, age = np.zeros((1, 2)), np.full(1, 1e6)
     forces = []
-    x = 0.0
     for _ in range(20000):  # 1 mm/s for 20 s: 1 ms steps
         forces.append(-sole_step(z, age, np.array([k]), np.array([1.0]), STATIC, KINETIC, 1e-6, 0.0, N, 1e-3, MEMORY,
                                  heal, 0.0)[0])
-        x += 1e-6
     tail = np.array(forces[10000:])
     assert np.ptp(tail) < 1e-3 * tail.mean()
     assert tail.mean() / N == pytest.approx(0.55, rel=1e-3)
@@ -194,7 +192,7 @@ def test_steady_sliding_opposes_the_motion_at_the_limit_in_every_direction() -> 
     for angle in np.radians([0, 30, 90, 135, 180, 250]):
         u = np.array([math.cos(angle), math.sin(angle)])
         path = [tuple(u * s) for s in np.linspace(0.0, 5e-3, 200)[1:]]
-        for heal, coeffs in ((STATIC_AGE, STATIC), (FRESH_AGE, KINETIC)):  # contacts that heal at once / never
+        for heal, coeffs in ((HEAL_AT_ONCE, STATIC), (HEAL_NEVER, KINETIC)):  # contacts that heal at once / never
             f = drive(LAW, path, heal_s=heal)[-1]
             mu = directional_coefficient(coeffs, u[0], u[1])
             assert np.linalg.norm(f) == pytest.approx(mu * N, rel=1e-9)
