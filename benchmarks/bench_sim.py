@@ -3,9 +3,10 @@
 Prints, in one run:
 - the real-time factor of a full simulated cycle (sim s per wall s, recording at 10 Hz), best of
   ``--cycles`` runs (the first run also pays numba's cache load);
-- the per-step cost of the robot with its per-step hook (soles, drive, SMA) against the bare MuJoCo
-  step of the same model with the hook removed (SMA state, spring law and feet frozen), measured
-  alternately from the same mid-gait states, best of ``--repeats``;
+- the per-step cost of the robot with its per-step work (native soles and force-law ramp every
+  step, the SMA update, drive and contact points every ``contact.sma_step_s``) against the bare
+  MuJoCo step of the same model with the callback off (SMA state, spring law and feet frozen),
+  measured alternately from the same mid-gait states, best of ``--repeats``;
 - the same figures for a bare MuJoCo chain of the same size (8 bodies, a free joint and 4 hinges,
   two box feet on a plane with normal-only contacts, one tendon actuator; no hook), resting;
 - as a quoted reference, PyElastica 1.0 on the same work (measured on this machine by an earlier
@@ -23,7 +24,6 @@ import time
 
 import mujoco
 
-from inchworm_mj import hooks
 from inchworm_mj.params import load_params
 from inchworm_mj.sim import Simulation, simulate
 
@@ -80,22 +80,29 @@ def step_us(m: mujoco.MjModel, d: mujoco.MjData, steps: int) -> float:
 
 
 def robot_step_costs(params, t_s: float, steps: int, repeats: int) -> tuple[float, float]:
-    """(with hook, bare) us per step of the robot from drive time ``t_s``, best of ``repeats``, alternating."""
+    """(with the robot's per-step work, bare) us per step of the robot from drive time ``t_s``, best of
+    ``repeats``, alternating from the same state. "With": ``Simulation.step`` (native soles and force-law
+    ramp every step, the Python SMA update every ``contact.sma_step_s``); bare: ``mj_step`` with the
+    callback off (SMA state, force law and the soles' forces frozen)."""
     with Simulation(params) as sim:
         sim.advance_to(t_s)
         m, d = sim.model, sim.data
         state = mujoco.MjData(m)
         mujoco.mj_copyData(state, m, d)
-        hook = bare = float("inf")
+        saved_steps = sim._steps
+        full = bare = float("inf")
+        callback = mujoco.get_mjcb_control()
         for _ in range(repeats):
-            mujoco.set_mjcb_control(hooks._control)
-            hook = min(hook, step_us(m, d, steps))
+            start = time.perf_counter()
+            sim.step(steps)
+            full = min(full, (time.perf_counter() - start) / steps * 1e6)
             mujoco.mj_copyData(d, m, state)
+            sim._steps = saved_steps
             mujoco.set_mjcb_control(None)
             bare = min(bare, step_us(m, d, steps))
+            mujoco.set_mjcb_control(callback)
             mujoco.mj_copyData(d, m, state)
-        mujoco.set_mjcb_control(hooks._control)
-    return hook, bare
+    return full, bare
 
 
 def chain_step_cost(steps: int, repeats: int) -> tuple[float, int, int]:
@@ -136,8 +143,8 @@ def main() -> None:
         nbody, nv = sim.model.nbody, sim.model.nv
     for label, t in (("heating, transforming", 18.0), ("hot hold", 40.0), ("cooling", 150.0)):
         hook, bare = robot_step_costs(params, t, args.steps, args.repeats)
-        print(f"robot ({nbody} bodies, nv {nv}), {label} (t = {t:.0f} s): {hook:.1f} us/step with hook, "
-              f"{bare:.1f} us/step bare MuJoCo (hook off) -> hook overhead x{hook / bare:.2f}")
+        print(f"robot ({nbody} bodies, nv {nv}), {label} (t = {t:.0f} s): {hook:.1f} us/step with soles and SMA, "
+              f"{bare:.1f} us/step bare MuJoCo (callback off) -> overhead x{hook / bare:.2f}")
     chain, cb, cv = chain_step_cost(args.steps, args.repeats)
     print(f"bare MuJoCo chain of the same size ({cb} bodies, nv {cv}, no hook): {chain:.1f} us/step -> "
           f"a 240 s cycle at 1 ms in {chain * 1e-6 * steps_per_cycle:.2f} s (real-time factor "

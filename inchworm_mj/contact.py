@@ -15,7 +15,12 @@ elastic force balances the load.
 
 A foot that tips onto an edge pivots about that edge: the contact centroid jumps across the sole
 while nothing slides. The contact point is therefore kept in the foot's frame and re-read from
-the contact centroid every :data:`ROLL_CHECK_STEPS` steps (tipping takes seconds).
+the contact centroid every few milliseconds (:meth:`BristledFoot.follow_contacts`; tipping takes
+seconds).
+
+Two ways to run the step: :meth:`BristledFoot.update` from a Python hook (the tribometer), or
+:func:`step_foot_row` on the foot's row of :data:`inchworm_mj.hooks.REGISTRY` (the robot: a native
+callback, no Python per step). Both call :func:`foot_step` on the same arrays.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import math
 import mujoco
 import numpy as np
 
+from inchworm_mj import hooks
 from inchworm_mj.friction import SoleLaw, _native, sole_step
 from inchworm_mj.params import ConfigError, FootFriction
 
@@ -85,6 +91,25 @@ def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
     return sliding
 
 
+@_native(cache=True)
+def follow_contacts(pairs: np.ndarray, points: np.ndarray, geom: int, pos: np.ndarray, mat: np.ndarray,
+                    local: np.ndarray) -> None:
+    """Set ``local`` (foot frame, m) to the centroid of the contacts (geom ``pairs``, world ``points``) that
+    involve ``geom``, the foot placed by ``pos`` and row-major ``mat``; unchanged if there are none."""
+    sx = sy = sz = 0.0
+    count = 0
+    for i in range(pairs.shape[0]):
+        if pairs[i, 0] == geom or pairs[i, 1] == geom:
+            sx += points[i, 0]
+            sy += points[i, 1]
+            sz += points[i, 2]
+            count += 1
+    if count:
+        dx, dy, dz = sx / count - pos[0], sy / count - pos[1], sz / count - pos[2]
+        for j in range(3):
+            local[j] = mat[j] * dx + mat[3 + j] * dy + mat[6 + j] * dz
+
+
 class BristledFoot:
     """One foot named ``name`` (geom ``{name}_foot``, site ``{name}_sole``, sensor ``{name}_contact``)."""
 
@@ -108,7 +133,10 @@ class BristledFoot:
         self._load_gain = self._dt / (self._dt + law.damping_time_s)
         self._load = np.array([math.nan])  # the tips' normal load (N), lagging the contact's; NaN: no step yet
         self._memory, self._heal = law.memory_m, law.heal_s
-        self.sliding = False  # gross sliding: every element at its limit
+        # the same values as buffers, for the native path (BristledFoot.row)
+        self._limits = np.array([*self._static, *self._kinetic])
+        self._scalars = np.array([self._dt, self._load_gain, self._memory, self._heal, self._damping_rate])
+        self._out = np.zeros(1)  # elements sliding at the last step
         self._steps = 0
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
@@ -122,23 +150,51 @@ class BristledFoot:
         self._cvel, self._root_com = data.cvel[body], data.subtree_com[int(model.body_rootid[body])]
         self._body_pos, self._body_mat, self._com = data.xpos[body], data.xmat[body], data.xipos[body]
         self._xfrc = data.xfrc_applied[body]
-        self._local = np.array(model.site_pos[self.site])  # contact point in the foot frame (m): the sole centre
+        self._local = np.array(model.site_pos[self.site], dtype=float)  # contact point in the foot frame (m): the sole centre
 
-    def _follow_contacts(self, d: mujoco.MjData) -> None:
+    @property
+    def sliding(self) -> bool:
+        """Gross sliding at the last step: every element at its limit."""
+        return int(self._out[0]) == len(self._k)
+
+    def follow_contacts(self, d: mujoco.MjData) -> None:
         """Re-read the contact point: the centroid of the foot's contacts (kept if it has none)."""
         con = d.contact
-        mine = np.flatnonzero(con.geom == self.geom) >> 1  # contact rows that involve this foot
-        if len(mine):
-            point = con.pos[mine].sum(axis=0) / len(mine)
-            self._local = self._body_mat.reshape(3, 3).T @ (point - self._body_pos)
+        follow_contacts(con.geom, con.pos, self.geom, self._body_pos, self._body_mat, self._local)
 
     def update(self, d: mujoco.MjData) -> None:
-        """Advance the sole law by one step and apply its force (inside the per-step hook)."""
+        """Advance the sole law by one step and apply its force (inside a Python per-step hook)."""
         if self._steps % ROLL_CHECK_STEPS == 0:
-            self._follow_contacts(d)
+            self.follow_contacts(d)
         self._steps += 1
-        sliding = foot_step(self.z, self.age, self._k, self._w, self._static, self._kinetic, self._local, self._body_pos,
-                            self._body_mat, self._cvel, self._root_com, self._com, self._contact_forces, self._load,
-                            self._xfrc, self._dt, self._load_gain, self._memory, self._heal,
-                            self._damping_rate)
-        self.sliding = sliding == len(self._k)
+        self._out[0] = foot_step(self.z, self.age, self._k, self._w, self._static, self._kinetic, self._local,
+                                 self._body_pos, self._body_mat, self._cvel, self._root_com, self._com,
+                                 self._contact_forces, self._load, self._xfrc, self._dt, self._load_gain,
+                                 self._memory, self._heal, self._damping_rate)
+
+    def row(self) -> list[int]:
+        """This foot as the payload of a native row: sizes, then buffer addresses (:func:`step_foot_row`
+        reads them in this order)."""
+        buffers = (self.z, self.age, self._k, self._w, self._limits, self._local, self._body_pos, self._body_mat,
+                   self._cvel, self._root_com, self._com, self._contact_forces, self._load, self._xfrc,
+                   self._scalars, self._out)
+        for b in buffers:
+            assert b.dtype == np.float64 and b.flags.c_contiguous
+        return [len(self._k), len(self._contact_forces), *(b.ctypes.data for b in buffers)]
+
+
+@_native(cache=True)
+def step_foot_row(r: np.ndarray) -> None:
+    """One :func:`foot_step` of the foot whose buffers a native row holds (:meth:`BristledFoot.row`)."""
+    n, ncon = r[0], r[1]
+    limits = hooks.float_array(r[6], (6,))
+    sc = hooks.float_array(r[16], (5,))
+    out = hooks.float_array(r[17], (1,))
+    out[0] = foot_step(hooks.float_array(r[2], (n, 2)), hooks.float_array(r[3], (n,)),
+                       hooks.float_array(r[4], (n,)), hooks.float_array(r[5], (n,)),
+                       (limits[0], limits[1], limits[2]), (limits[3], limits[4], limits[5]),
+                       hooks.float_array(r[7], (3,)), hooks.float_array(r[8], (3,)),
+                       hooks.float_array(r[9], (9,)), hooks.float_array(r[10], (6,)),
+                       hooks.float_array(r[11], (3,)), hooks.float_array(r[12], (3,)),
+                       hooks.float_array(r[13], (ncon, 3)), hooks.float_array(r[14], (1,)),
+                       hooks.float_array(r[15], (6,)), sc[0], sc[1], sc[2], sc[3], sc[4])

@@ -202,6 +202,9 @@ class ThermalParams:
                 raise ConfigError(f"thermal.{name}: got {getattr(self, name)!r}; allowed: 0 to 1")
 
 
+MAX_SMA_STEP_S = 0.05  # a longer SMA update would lag the drive's switching by more than the strokes resolve
+
+
 @dataclass(frozen=True)
 class ContactParams:
     """Integrator and contact settings (s, m/s)."""
@@ -209,9 +212,13 @@ class ContactParams:
     timestep_s: float = _positive()
     contact_timeconst_s: float = _positive()
     stribeck_speed_m_s: float = _positive()
+    sma_step_s: float = _positive()
 
     def __post_init__(self) -> None:
         _check_rules(self, "contact")
+        if self.sma_step_s > MAX_SMA_STEP_S:
+            raise ConfigError(f"contact.sma_step_s: got {self.sma_step_s!r}; allowed: up to {MAX_SMA_STEP_S} s "
+                              f"(the SMA's thermal and phase changes are resolved; the default 0.01 is converged)")
 
 
 @dataclass(frozen=True)

@@ -1,23 +1,31 @@
-"""MuJoCo glue: the stepping object, SMA callbacks, the feet's sole law, recording.
+"""MuJoCo glue: the stepping object, SMA updates, the feet's sole law, recording.
 
-Per step:
-1. each foot's bristled sole (:class:`inchworm_mj.contact.BristledFoot`) advances its
-   Maxwell-slip elements (:func:`inchworm_mj.friction.sole_step`) by the displacement of the
-   foot's contact point over the last step, with the last step's normal load, and applies the
-   resulting tangential force at the contact (the feet's contacts carry the normal force only);
+Every physics step (``contact.timestep_s``), inside ``mj_step`` after collision detection and
+before the constraint solve (MuJoCo's ``mjcb_control``): each foot's bristled sole
+(:class:`inchworm_mj.contact.BristledFoot`) advances its Maxwell-slip elements
+(:func:`inchworm_mj.friction.sole_step`) by the displacement of the foot's contact point over the
+last step, with the last step's normal load, and applies the resulting tangential force at the
+contact (the feet's contacts carry the normal force only); and the SMA's force law moves one
+step along its ramp from the last SMA update's law to this one's. This runs as native code
+(:func:`step_robot` through :mod:`inchworm_mj.hooks`): no Python per step.
+
+Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step``
+calls:
+1. the feet's contact points are re-read from their contacts (a foot tipping onto an edge);
 2. the drive sets the heater current (it is given the true SMA temperature and phase; a
-   closed-loop drive passes them through its sensor model);
+   closed-loop drive passes them through its sensor model), held until the next update;
 3. the SMA state act = [T (K), xi, kinetic fronts (embedded: + T_sleeve)] of the tendon actuator
-   is advanced by :meth:`SmaModel.step` (an exact discrete update; MuJoCo's own act_dot stays 0),
-   and the force law at the new state, affine in the tendon length L (the spring law
-   tension = k(xi) (L - L_A - xi delta_L) exactly, eq. 7 as its tangent at the current L), is
-   written into the actuator's affine bias together with the spring's damping;
+   is advanced over the update interval by :meth:`SmaModel.step` (an exact discrete update;
+   MuJoCo's own act_dot stays 0), and the force law at the new state, affine in the tendon
+   length L (the spring law tension = k(xi) (L - L_A - xi delta_L) exactly, eq. 7 as its tangent
+   at the current L), is written into the actuator's affine bias together with the spring's
+   damping, reached over the interval's steps by a linear ramp from the previous law (the state
+   varies smoothly, so does the force); MuJoCo evaluates it at every physics step's length, and
    ``forcerange`` clamps it to tension (connectors cannot push, a slack spring does not damp).
-All of this runs in one Python callback, ``mjcb_control``, which MuJoCo calls inside
-``mj_step`` after collision detection and before actuation and the constraint solve: one
-crossing from C to Python per step instead of three (act_dyn, act_bias, and a stepping loop).
-Do not call ``mj_forward`` on a running Simulation's data from outside: the hook ignores a
-repeated call at the same time, but use ``mj_kinematics`` when only positions are needed.
+The SMA's thermal and phase time scales are seconds, so a 10 ms update changes the crawl by
+less than the time step does (docs/architecture.md). Step only through :meth:`Simulation.step`
+or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward`` from outside does not advance the
+soles (they are armed step by step, :func:`inchworm_mj.hooks.arm`).
 """
 
 from __future__ import annotations
@@ -32,9 +40,9 @@ import numpy as np
 
 from inchworm_mj import hooks
 from inchworm_mj.build import build_model
-from inchworm_mj.contact import BristledFoot
+from inchworm_mj.contact import BristledFoot, step_foot_row
 from inchworm_mj.drive import Drive, make_drive, settled_cycle_s
-from inchworm_mj.friction import SoleLaw
+from inchworm_mj.friction import SoleLaw, _native
 from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.sma.cycle import sma_cycle_s
 from inchworm_mj.sma.model import SmaModel
@@ -80,18 +88,24 @@ class Simulation:
         law = SoleLaw.from_params(params)
         self._feet = [BristledFoot(m, self.data, name, params.surface.foot(name), law)
                       for name in ("rear", "front")]
+        self._sma_steps = sma_update_steps(params.contact.sma_step_s, self._dt)
+        self._steps = 0  # physics steps since construction: SMA updates fall on multiples of _sma_steps
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
         self._t0 = 0.0
         self._driving = False  # heater off while settling
         mujoco.mj_forward(m, self.data)
-        self._last_control_time = math.nan
         # views into fixed buffers, made once (each attribute access builds a new view)
         self._act, self._ctrl = self.data.act, self.data.ctrl
-        self._length, self._velocity = self.data.actuator_length, self.data.actuator_velocity
+        self._length = self.data.actuator_length
         self._bias = m.actuator_biasprm[self._actuator]
         self._bias[2] = -params.spring.damping_n_s_m  # force -= c dL/dt while taut (implicit in implicitfast)
-        hooks.install(self.data, self._control)
+        # the force law's ramp: bias[0:2] from _law_from to _law_to over the interval, _ramp = [steps done, steps]
+        self._law_from, self._law_to = self._bias[:2].copy(), self._bias[:2].copy()
+        self._ramp = np.array([0.0, float(self._sma_steps)])
+        ramp = [RAMP_ROW, 2, *(a.ctypes.data for a in (self._bias, self._law_from, self._law_to, self._ramp))]
+        hooks.install_rows(self.data, [[FOOT_ROW, *f.row()] for f in self._feet] + [ramp], step_robot,
+                           (self._feet, self._law_from, self._law_to, self._ramp))
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
         self._t0 = self.data.time
         self._driving = True
@@ -140,29 +154,36 @@ class Simulation:
         )
 
     # -- stepping ------------------------------------------------------------------------
-    def _control(self) -> None:
-        """Per-step hook (once per step time; a repeated call at the same time does nothing)."""
+    def _update_sma(self) -> None:
+        """The slow part of the step, once per SMA update: contact points, heater current, SMA state and force law."""
         d = self.data
-        now = d.time
-        if now == self._last_control_time:
-            return
-        self._last_control_time = now
-        self._feet[0].update(d)
-        self._feet[1].update(d)
-        act0 = self._act_adr
-        current = self.drive.current(now - self._t0, self._act[act0], self._act[act0 + 1]) if self._driving else 0.0
+        for foot in self._feet:
+            foot.follow_contacts(d)
         a, adr, act = self._actuator, self._act_adr, self._act
+        current = self.drive.current(d.time - self._t0, act[adr], act[adr + 1]) if self._driving else 0.0
         self._ctrl[a] = current
         length = float(self._length[a])
-        state = self.sma.step(act[adr:self._act_end].tolist(), current, length, float(self._velocity[a]), self._dt)
+        # the wire's stress over the interval is the tension at its start (length rate 0): the rate carries
+        # the body's vibration (tens of Hz), which extrapolated over 10 ms would shake the transformation
+        state = self.sma.step(act[adr:self._act_end].tolist(), current, length, 0.0, self._sma_steps * self._dt)
         act[adr:self._act_end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])
-        bias = self._bias
-        bias[0], bias[1] = slope * length - tension, -slope  # force = -tension (affine in L), clamped to tension
+        self._law_from[:] = self._bias[:2]
+        self._law_to[0], self._law_to[1] = slope * length - tension, -slope  # force = -tension (affine in L)
+        self._ramp[0] = 0.0
 
     def step(self, nstep: int = 1) -> None:
-        """``nstep`` physics steps."""
-        mujoco.mj_step(self.model, self.data, nstep)
+        """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them)."""
+        m, d, every = self.model, self.data, self._sma_steps
+        while nstep > 0:
+            phase = self._steps % every
+            if phase == 0:
+                self._update_sma()
+            k = min(every - phase, nstep)
+            hooks.arm(d, k)
+            mujoco.mj_step(m, d, k)
+            self._steps += k
+            nstep -= k
 
     def check(self) -> None:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
@@ -202,6 +223,42 @@ class Simulation:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+FOOT_ROW, RAMP_ROW = 0, 1  # kinds of native row (column 2 of a row of hooks.REGISTRY)
+
+
+@_native(cache=True)
+def ramp_row(r: np.ndarray) -> None:
+    """One step of a linear ramp (payload ``[n, target, start, end, progress]``): progress = [done, steps]
+    gains a step and the n values at ``target`` become start + (end - start) done / steps."""
+    n = r[0]
+    target, start, end = hooks.float_array(r[1], (n,)), hooks.float_array(r[2], (n,)), hooks.float_array(r[3], (n,))
+    progress = hooks.float_array(r[4], (2,))
+    progress[0] = min(progress[0] + 1.0, progress[1])
+    f = progress[0] / progress[1]
+    for i in range(n):
+        target[i] = start[i] + (end[i] - start[i]) * f
+
+
+@_native(cache=True)
+def step_robot(registry: np.ndarray, address: int) -> None:
+    """The robot's per-step native rows (feet, force-law ramp) for the MjData at ``address``: every row
+    of ``registry`` that belongs to it and is armed runs once (columns of :mod:`inchworm_mj.hooks`)."""
+    for i in range(registry.shape[0]):
+        r = registry[i]
+        if r[hooks.ADDRESS] != address or r[hooks.ARMED] <= 0:
+            continue
+        r[hooks.ARMED] -= 1
+        if r[2] == FOOT_ROW:
+            step_foot_row(r[3:])
+        else:
+            ramp_row(r[3:])
+
+
+def sma_update_steps(sma_step_s: float, timestep_s: float) -> int:
+    """Physics steps per SMA update: ``sma_step_s`` in whole steps (at least one)."""
+    return max(1, int(round(sma_step_s / timestep_s)))
 
 
 def holding_backslip_m(traj: Trajectory, period_s: float, duty: float, cycles: int) -> float:

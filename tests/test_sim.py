@@ -59,3 +59,47 @@ def test_blow_up_is_reported_with_the_parameter_to_change() -> None:
                                "run": {"cycles": 1, "period_s": 60.0, "duty": 0.5}})
     with pytest.raises((SimulationError, ConfigError), match="timestep_s"):
         simulate(p)
+
+
+def test_soles_advance_only_in_the_robots_own_steps() -> None:
+    """An ``mj_forward`` from outside (a viewer, dm_control's Physics) runs MuJoCo's callback too; it must
+    not move the soles' elements (they are armed step by step). A step of the robot does move them."""
+    import mujoco
+
+    with Simulation(load_params(overrides={"run": {"settle_s": 0.5}}), Constant(4.0)) as sim:
+        sim.advance_to(19.5)  # heated: the spring pulls and the soles' elements are deflected
+        feet = sim._feet
+        before = [f.z.copy() for f in feet]
+        for _ in range(3):
+            mujoco.mj_forward(sim.model, sim.data)
+        assert all(np.array_equal(f.z, b) for f, b in zip(feet, before))
+        sim.step(5)
+        assert any(not np.array_equal(f.z, b) for f, b in zip(feet, before))
+
+
+def test_force_law_ramp_reaches_the_new_law_at_the_update_interval() -> None:
+    """The native ramp row moves the force law linearly from the last SMA update's to the new one's."""
+    from inchworm_mj import hooks
+    from inchworm_mj.sim import ramp_row
+
+    target, start, end, progress = np.zeros(2), np.array([1.0, -2.0]), np.array([3.0, 2.0]), np.array([0.0, 4.0])
+    row = np.array([2, *(a.ctypes.data for a in (target, start, end, progress))], dtype=np.int64)
+    seen = []
+    for _ in range(5):
+        ramp_row(row)
+        seen.append(target.copy())
+    assert np.allclose(seen, [[1.5, -1.0], [2.0, 0.0], [2.5, 1.0], [3.0, 2.0], [3.0, 2.0]], rtol=0, atol=1e-15)
+    assert hooks.float_array(row[1], (2,)).tolist() == target.tolist()
+
+
+def test_sma_update_interval_is_converged() -> None:
+    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (10 ms); at a
+    fifth of it (2 ms) the paper's cycle on wood (the surface whose holding foot is closest to slipping)
+    crawls within 0.3 % and with the same holding-foot back-slip within 3 %. (Extrapolating the wire's
+    stress with the instantaneous length rate over 10 ms instead moved this crawl by 13 %.)"""
+    base = {"run": {"cycles": 1, "surface": "wood"}}
+    coarse = simulate(load_params(overrides=base)).summary()
+    fine = simulate(load_params(overrides={**base, "contact": {"sma_step_s": 0.002}})).summary()
+    assert coarse["displacement_mm_per_cycle"] == pytest.approx(fine["displacement_mm_per_cycle"], rel=0.003)
+    assert coarse["holding_backslip_mm_per_stroke"] == pytest.approx(fine["holding_backslip_mm_per_stroke"], rel=0.03)
+    assert coarse["max_sma_temp_c"] == pytest.approx(fine["max_sma_temp_c"], abs=0.05)
