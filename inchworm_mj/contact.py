@@ -15,8 +15,8 @@ elastic force balances the load.
 
 A foot that tips onto an edge pivots about that edge: the contact centroid jumps across the sole
 while nothing slides. The contact point is therefore kept in the foot's frame and re-read from
-the contact centroid every few milliseconds (:meth:`BristledFoot.follow_contacts`; tipping takes
-seconds).
+the contact centroid every :data:`ROLL_CHECK_S` (:meth:`BristledFoot.follow_contacts`; tipping
+takes seconds).
 
 Two ways to run the step: :meth:`BristledFoot.update` from a Python hook (the tribometer), or
 :func:`step_foot_row` on the foot's row of :data:`inchworm_mj.hooks.REGISTRY` (the robot: a native
@@ -34,8 +34,13 @@ from inchworm_mj import hooks
 from inchworm_mj.friction import SoleLaw, _native, sole_step
 from inchworm_mj.params import ConfigError, FootFriction
 
-ROLL_CHECK_STEPS = 10  # how often (steps) the contact point is re-read from the contacts
+ROLL_CHECK_S = 0.05  # how often (s) the contact point is re-read from the contacts (a foot tips over seconds)
 SETTLED_AGE_S = 3600.0  # the tips' contacts when a run starts: set down an hour ago, aged to static friction
+
+
+def whole_steps(duration_s: float, timestep_s: float) -> int:
+    """``duration_s`` in whole time steps (at least one)."""
+    return max(1, int(round(duration_s / timestep_s)))
 
 
 def check_step(law: SoleLaw, foot_mass_kg: float, timestep_s: float) -> None:
@@ -50,7 +55,7 @@ def check_step(law: SoleLaw, foot_mass_kg: float, timestep_s: float) -> None:
     if (k * timestep_s**2 + 2.0 * c * timestep_s) / foot_mass_kg >= 4.0:
         most = (-c + (c * c + 4.0 * k * foot_mass_kg) ** 0.5) / k
         raise ConfigError(f"contact.timestep_s: got {timestep_s!r}; allowed: below {most:.4g} s for these soles "
-                          f"({k:.1f} N/m on a {foot_mass_kg * 1e3:.2f} g foot; the default 0.001 is converged)")
+                          f"({k:.1f} N/m on a {foot_mass_kg * 1e3:.2f} g foot; the default 0.002 is converged)")
 
 
 @_native(cache=True)
@@ -164,7 +169,7 @@ class BristledFoot:
 
     def update(self, d: mujoco.MjData) -> None:
         """Advance the sole law by one step and apply its force (inside a Python per-step hook)."""
-        if self._steps % ROLL_CHECK_STEPS == 0:
+        if self._steps % whole_steps(ROLL_CHECK_S, self._dt) == 0:
             self.follow_contacts(d)
         self._steps += 1
         self._out[0] = foot_step(self.z, self.age, self._k, self._w, self._static, self._kinetic, self._local,

@@ -11,7 +11,8 @@ step along its ramp from the last SMA update's law to this one's. This runs as n
 
 Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step``
 calls:
-1. the feet's contact points are re-read from their contacts (a foot tipping onto an edge);
+1. every ``contact.ROLL_CHECK_S`` (50 ms), the feet's contact points are re-read from their
+   contacts (a foot tipping onto an edge);
 2. the drive sets the heater current (it is given the true SMA temperature and phase; a
    closed-loop drive passes them through its sensor model), held until the next update;
 3. the SMA state act = [T (K), xi, kinetic fronts (embedded: + T_sleeve)] of the tendon actuator
@@ -40,7 +41,7 @@ import numpy as np
 
 from inchworm_mj import hooks
 from inchworm_mj.build import build_model
-from inchworm_mj.contact import BristledFoot, step_foot_row
+from inchworm_mj.contact import ROLL_CHECK_S, BristledFoot, step_foot_row, whole_steps
 from inchworm_mj.drive import Drive, make_drive, settled_cycle_s
 from inchworm_mj.friction import SoleLaw, _native
 from inchworm_mj.params import ZERO_C_IN_K, Params
@@ -88,8 +89,10 @@ class Simulation:
         law = SoleLaw.from_params(params)
         self._feet = [BristledFoot(m, self.data, name, params.surface.foot(name), law)
                       for name in ("rear", "front")]
-        self._sma_steps = sma_update_steps(params.contact.sma_step_s, self._dt)
+        self._sma_steps = whole_steps(params.contact.sma_step_s, self._dt)
         self._steps = 0  # physics steps since construction: SMA updates fall on multiples of _sma_steps
+        # the feet's contact points are re-read at every SMA update that falls on a multiple of this
+        self._roll_steps = self._sma_steps * whole_steps(ROLL_CHECK_S, self._sma_steps * self._dt)
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
         self._t0 = 0.0
@@ -157,8 +160,9 @@ class Simulation:
     def _update_sma(self) -> None:
         """The slow part of the step, once per SMA update: contact points, heater current, SMA state and force law."""
         d = self.data
-        for foot in self._feet:
-            foot.follow_contacts(d)
+        if self._steps % self._roll_steps == 0:
+            for foot in self._feet:
+                foot.follow_contacts(d)
         a, adr, act = self._actuator, self._act_adr, self._act
         current = self.drive.current(d.time - self._t0, act[adr], act[adr + 1]) if self._driving else 0.0
         self._ctrl[a] = current
@@ -191,13 +195,13 @@ class Simulation:
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(np.isfinite(d.qvel)):
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (non-finite accelerations); "
-                f"reduce contact.timestep_s (now {self._dt} s; the default 0.001 is converged) and keep the "
+                f"reduce contact.timestep_s (now {self._dt} s; the default 0.002 is converged) and keep the "
                 f"contact.*_timeconst_s at least twice the timestep")
         speed = float(np.max(np.abs(d.qvel[:3])))
         if speed > MAX_SPEED_M_S:
             raise SimulationError(
                 f"simulation blew up at t = {self.time_s:.3f} s (robot speed {speed:.1f} m/s); "
-                f"reduce contact.timestep_s (now {self._dt} s; the default 0.001 is converged) or check the spring "
+                f"reduce contact.timestep_s (now {self._dt} s; the default 0.002 is converged) or check the spring "
                 f"and body stiffness ([spring] shear moduli, body.young_pa)")
         if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
             raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
@@ -254,11 +258,6 @@ def step_robot(registry: np.ndarray, address: int) -> None:
             step_foot_row(r[3:])
         else:
             ramp_row(r[3:])
-
-
-def sma_update_steps(sma_step_s: float, timestep_s: float) -> int:
-    """Physics steps per SMA update: ``sma_step_s`` in whole steps (at least one)."""
-    return max(1, int(round(sma_step_s / timestep_s)))
 
 
 def holding_backslip_m(traj: Trajectory, period_s: float, duty: float, cycles: int) -> float:

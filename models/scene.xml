@@ -2,7 +2,7 @@
 <mujoco model="inchworm scene">
   <compiler angle="radian"/>
 
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic"/>
+  <option integrator="implicitfast" cone="elliptic"/>
 
   <size nkey="1"/>
 
