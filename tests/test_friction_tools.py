@@ -117,9 +117,10 @@ def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) ->
     """A trace the simulator makes on the example board, sampled at 1 Hz like a camera and ruler, fitted
     through the command line. The forward coefficient is bounded to +-2.5 % as a drag test of the foot
     would give it, backward only by the band the sole allows (0.35-0.635); no backward grid point is
-    within 5 % of the truth, so the least-squares refinement is what is tested. The trace carries
-    backward weakly (previous test): it comes back within 10 % (measured -5.6 %, docs/friction.md), and
-    the fit says so: the truth lies inside its reported 95 % intervals, backward's the wider.
+    within 5 % of the truth, so the least-squares refinement is what is tested: it walks the narrow valley
+    of nearly alike traces to the truth, so both come back within 5 % (measured: both to 0.1 %,
+    docs/friction.md). The trace carries backward weakly (previous test), and the fit says so: the truth
+    lies inside its reported 95 % intervals (camera-noise scale), backward's the wider.
 
     The shipped ``example_trace.csv`` is this trace as made when it was committed; the test makes it
     afresh so that it always matches the current model.
@@ -149,7 +150,8 @@ def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) ->
     diff = [cols[f"fitted_{w}_x_mm"] - cols[f"fitted_{w}_x_mm"][0] - cols[f"measured_{w}_x_mm"]
             + cols[f"measured_{w}_x_mm"][0] for w in ("rear", "front")]
     assert np.sqrt(np.mean(np.r_[diff[0], diff[1]] ** 2)) == pytest.approx(fit["residual"], abs=1e-3)
-    assert fit["backward"] == pytest.approx(truth[1], rel=0.10)
+    assert fit["forward"] == pytest.approx(truth[0], rel=0.05)
+    assert fit["backward"] == pytest.approx(truth[1], rel=0.05)
     assert abs(fit["forward"] - truth[0]) < fit["forward_ci95"] and abs(fit["backward"] - truth[1]) < fit["backward_ci95"]
     assert fit["forward_ci95"] / truth[0] < fit["backward_ci95"] / truth[1] < (bb[1] - bb[0]) / 2 / truth[1]
 

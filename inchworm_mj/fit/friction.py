@@ -48,7 +48,9 @@ from inchworm_mj.sim import SimulationError, simulate
 LITERATURE_STATIC_BANDS = {"wood": (0.7, 1.0), "paper": (0.7, 1.0), "sandpaper": (1.0, 1.5)}
 TRACE_NOISE_MM = 0.05  # [est] a camera-and-ruler trace: half a 0.1 mm reading; the floor of the residual scale
 PRIOR_WEIGHT = 0.05  # per unit of log(coefficient / base value), against a 1 mm displacement error
-FD_STEP = 0.03  # relative step of the finite-difference Jacobian (spans small stick/slip wrinkles)
+FD_STEP = 0.005  # relative step of the finite-difference Jacobian: the crawl is smooth at this scale (the soles'
+# contacts have a memory, so no stick-slip wrinkles), and a trace's valley is narrow (correlation 0.99+): 3 % steps
+# straddled it and stalled the fit 5 % short of the truth along it
 MAX_ITERATIONS = 12  # least-squares residual evaluations (each adds up to 2 Jacobian simulations)
 FAILED_RESIDUAL_MM = 1e3  # residual of a simulation that blew up
 DIGITS = 5  # coefficients are simulated (and written) rounded to 5 decimals
