@@ -34,7 +34,7 @@ from inchworm_mj import hooks
 from inchworm_mj.friction import SoleLaw, _native, sole_step
 from inchworm_mj.params import ConfigError, FootFriction
 
-ROLL_CHECK_S = 0.05  # how often (s) the contact point is re-read from the contacts (a foot tips over seconds)
+ROLL_CHECK_S = 0.04  # how often (s) the contact point is re-read from the contacts (a foot tips over seconds)
 SETTLED_AGE_S = 3600.0  # the tips' contacts when a run starts: set down an hour ago, aged to static friction
 
 

@@ -11,7 +11,7 @@ step along its ramp from the last SMA update's law to this one's. This runs as n
 
 Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step``
 calls:
-1. every ``contact.ROLL_CHECK_S`` (50 ms), the feet's contact points are re-read from their
+1. every ``contact.ROLL_CHECK_S`` (40 ms), the feet's contact points are re-read from their
    contacts (a foot tipping onto an edge);
 2. the drive sets the heater current (it is given the true SMA temperature and phase; a
    closed-loop drive passes them through its sensor model), held until the next update;
@@ -23,7 +23,7 @@ calls:
    damping, reached over the interval's steps by a linear ramp from the previous law (the state
    varies smoothly, so does the force); MuJoCo evaluates it at every physics step's length, and
    ``forcerange`` clamps it to tension (connectors cannot push, a slack spring does not damp).
-The SMA's thermal and phase time scales are seconds, so a 10 ms update changes the crawl by
+The SMA's thermal and phase time scales are seconds, so a 20 ms update changes the crawl by
 less than the time step does (docs/architecture.md). Step only through :meth:`Simulation.step`
 or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward`` from outside does not advance the
 soles (they are armed step by step, :func:`inchworm_mj.hooks.arm`).
@@ -168,7 +168,7 @@ class Simulation:
         self._ctrl[a] = current
         length = float(self._length[a])
         # the wire's stress over the interval is the tension at its start (length rate 0): the rate carries
-        # the body's vibration (tens of Hz), which extrapolated over 10 ms would shake the transformation
+        # the body's vibration (tens of Hz), which extrapolated over the interval would shake the transformation
         state = self.sma.step(act[adr:self._act_end].tolist(), current, length, 0.0, self._sma_steps * self._dt)
         act[adr:self._act_end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])

@@ -93,10 +93,10 @@ def test_force_law_ramp_reaches_the_new_law_at_the_update_interval() -> None:
 
 
 def test_sma_update_interval_is_converged() -> None:
-    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (10 ms); at a
-    fifth of it (2 ms) the paper's cycle on wood (the surface whose holding foot is closest to slipping)
-    crawls within 0.3 % and with the same holding-foot back-slip within 3 %. (Extrapolating the wire's
-    stress with the instantaneous length rate over 10 ms instead moved this crawl by 13 %.)"""
+    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (20 ms); updated
+    at every 2 ms step instead, the paper's cycle on wood (the surface whose holding foot is closest to
+    slipping) crawls within 0.3 % and with the same holding-foot back-slip within 3 %. (Extrapolating the
+    wire's stress with the instantaneous length rate over 10 ms instead moved this crawl by 13 %.)"""
     base = {"run": {"cycles": 1, "surface": "wood"}}
     coarse = simulate(load_params(overrides=base)).summary()
     fine = simulate(load_params(overrides={**base, "contact": {"sma_step_s": 0.002}})).summary()
