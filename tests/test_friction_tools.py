@@ -153,7 +153,10 @@ def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) ->
     assert fit["forward"] == pytest.approx(truth[0], rel=0.05)
     assert fit["backward"] == pytest.approx(truth[1], rel=0.05)
     assert abs(fit["forward"] - truth[0]) < fit["forward_ci95"] and abs(fit["backward"] - truth[1]) < fit["backward_ci95"]
-    assert fit["forward_ci95"] / truth[0] < fit["backward_ci95"] / truth[1] < (bb[1] - bb[0]) / 2 / truth[1]
+    assert fit["forward_ci95"] / truth[0] < fit["backward_ci95"] / truth[1]
+    # along the valley the two are one: with forward known, backward is pinned far tighter than alone
+    assert fit["correlation"] > 0.95
+    assert fit["backward_ci95_given_forward"] < 0.25 * fit["backward_ci95"]
 
 
 def test_tune_to_a_target_displacement(tmp_path: Path) -> None:

@@ -143,7 +143,8 @@ def run_tune(args: argparse.Namespace) -> int:
           f"residual {result.residual_mm:.4f} mm, {result.evaluations} simulations")
     if result.ci95 is not None:
         print(f"95 % intervals: forward +-{result.ci95[0]:.4f}, backward +-{result.ci95[1]:.4f} "
-              f"(correlation {result.correlation:+.2f}; residual scale at least {friction.TRACE_NOISE_MM} mm)")
+              f"(correlation {result.correlation:+.4f}; residual scale at least {friction.TRACE_NOISE_MM} mm); "
+              f"backward with forward known: +-{result.backward_ci95_given_forward:.4f}")
     if at_bound:
         print(f"note: {', '.join(at_bound)} ended on its bound; widen --forward-bounds/--backward-bounds to look further")
     print(f"-> {', '.join(str(f) for f in files)}  (use: --surface-file {files[0]} --surface {name})")

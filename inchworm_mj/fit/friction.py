@@ -50,7 +50,8 @@ TRACE_NOISE_MM = 0.05  # [est] a camera-and-ruler trace: half a 0.1 mm reading; 
 PRIOR_WEIGHT = 0.05  # per unit of log(coefficient / base value), against a 1 mm displacement error
 FD_STEP = 0.005  # relative step of the finite-difference Jacobian: the crawl is smooth at this scale (the soles'
 # contacts have a memory, so no stick-slip wrinkles), and a trace's valley is narrow (correlation 0.99+): 3 % steps
-# straddled it and stalled the fit 5 % short of the truth along it
+# straddled it and stalled the fit 5 % short of the truth along it (hence also the tight tolerances below: the walk
+# along the valley takes small steps)
 MAX_ITERATIONS = 12  # least-squares residual evaluations (each adds up to 2 Jacobian simulations)
 FAILED_RESIDUAL_MM = 1e3  # residual of a simulation that blew up
 DIGITS = 5  # coefficients are simulated (and written) rounded to 5 decimals
@@ -137,12 +138,20 @@ class FitResult:
     ci95: tuple[float, float] | None = None  # half-widths of the 95 % intervals of (forward, backward)
     correlation: float | None = None  # of the two estimates
 
+    @property
+    def backward_ci95_given_forward(self) -> float | None:
+        """Half-width of backward's 95 % interval with forward known (e.g. from a drag test): ci_b sqrt(1 - rho^2)."""
+        if self.ci95 is None or self.correlation is None:
+            return None
+        return self.ci95[1] * math.sqrt(max(0.0, 1.0 - self.correlation**2))
+
     def json(self, **extra: object) -> dict:
         out = {"forward": self.forward, "backward": self.backward, "residual": self.residual_mm,
                "residual_unit": "mm", "evaluations": self.evaluations,
                "forward_bounds": list(self.bounds[0]), "backward_bounds": list(self.bounds[1])}
         if self.ci95 is not None:
             out |= {"forward_ci95": self.ci95[0], "backward_ci95": self.ci95[1], "correlation": self.correlation,
+                    "backward_ci95_given_forward": self.backward_ci95_given_forward,
                     "ci_noise_floor_mm": TRACE_NOISE_MM}
         return out | extra
 
@@ -193,7 +202,7 @@ def _search(params: Params, residuals: Callable[[dict, np.ndarray], np.ndarray],
     if not np.all((x0 > lo) & (x0 < hi)):
         x0 = np.clip(x0, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))  # least_squares wants it strictly inside
     least_squares(lambda x: evaluate([x])[0], x0, jac=jac, bounds=(lo, hi), x_scale=hi - lo,
-                  max_nfev=MAX_ITERATIONS, xtol=1e-3, ftol=1e-4, method="trf")
+                  max_nfev=MAX_ITERATIONS, xtol=1e-8, ftol=1e-10, method="trf")
     best = min(seen, key=lambda k: float(seen[k][1] @ seen[k][1]))
     out, r = seen[best]
     ci = corr = None
