@@ -33,7 +33,7 @@ CYCLE_S = 240.0
 
 CHAIN_XML = """
 <mujoco>
-  <option timestep="0.001" integrator="implicitfast" solver="Newton" cone="elliptic"/>
+  <option timestep="0.002" integrator="implicitfast" solver="Newton" cone="elliptic"/>
   <worldbody>
     <geom type="plane" size="1 1 0.1"/>
     <body pos="0 0 0.0051">
@@ -134,9 +134,10 @@ def main() -> None:
         walls.append(result.wall_s)
     best = min(walls)
     steps_per_cycle = CYCLE_S / result.params.contact.timestep_s
+    step_ms = result.params.contact.timestep_s * 1e3
     print(f"full 240 s cycle: {best:.2f} s wall (best of {len(walls)}: "
           f"{', '.join(f'{w:.2f}' for w in walls)}) -> real-time factor {CYCLE_S / best:.0f} (target >= 120), "
-          f"{best / steps_per_cycle * 1e6:.1f} us per 1 ms step overall "
+          f"{best / steps_per_cycle * 1e6:.1f} us per {step_ms:g} ms step overall "
           f"({result.summary()['displacement_mm_per_cycle']:.2f} mm/cycle)")
 
     with Simulation(params) as sim:
@@ -147,7 +148,7 @@ def main() -> None:
               f"{bare:.1f} us/step bare MuJoCo (callback off) -> overhead x{hook / bare:.2f}")
     chain, cb, cv = chain_step_cost(args.steps, args.repeats)
     print(f"bare MuJoCo chain of the same size ({cb} bodies, nv {cv}, no hook): {chain:.1f} us/step -> "
-          f"a 240 s cycle at 1 ms in {chain * 1e-6 * steps_per_cycle:.2f} s (real-time factor "
+          f"a 240 s cycle at the robot's {step_ms:g} ms step in {chain * 1e-6 * steps_per_cycle:.2f} s (real-time factor "
           f"{CYCLE_S / (chain * 1e-6 * steps_per_cycle):.0f})")
     print(f"reference, quoted (not re-run): PyElastica 1.0, {PYELASTICA_CYCLE_S:.1f} s per 240 s cycle "
           f"(real-time factor {CYCLE_S / PYELASTICA_CYCLE_S:.1f}), {PYELASTICA_STEP_US:.1f} us/step at dt 6e-5; "

@@ -90,6 +90,27 @@ def output_options(default_out: str) -> argparse.ArgumentParser:
     return p
 
 
+def positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: a whole number >= 1")
+    return value
+
+
+def parallel_options() -> argparse.ArgumentParser:
+    """``--workers`` and ``--scheduler``: where a command's independent simulations run (Dask)."""
+    p = _Parser(add_help=False)
+    g = p.add_argument_group("parallel")
+    g.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
+    g.add_argument("--scheduler", help="address of an existing Dask scheduler (e.g. tcp://host:8786) "
+                                       "instead of a local cluster")
+    return p
+
+
 def set_option_help(parser: argparse.ArgumentParser, flag: str, text: str) -> None:
     """Reword a shared option's help where a command gives it its own meaning."""
     for action in parser._actions:
@@ -122,7 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub, {"run": run_options, "output": output_options,
-                                                     "sma": sma_options, "model": model_options})
+                                                     "sma": sma_options, "model": model_options,
+                                                     "parallel": parallel_options})
     return parser
 
 

@@ -85,7 +85,7 @@ def test_optimize_gait_command_records_the_search_and_the_variants(tmp_path, mon
     monkeypatch.setattr(gait, "evaluate_thermostat", thermo_landscape)
     out = tmp_path / "gait"
     assert main(["optimize-gait", "--cycles", "1", "--current", "2", "--duty", "0.25", "--period", "100",
-                 "--out", str(out), "--quiet"]) == 0
+                 "--workers", "1", "--out", str(out), "--quiet"]) == 0  # in this process: the landscapes are patched here
     record = json.loads((out / "gait.json").read_text())
     for section in (record, record["baseline"], record["start"]):
         assert set(gait.GAIT_KEYS) <= set(section)
@@ -107,3 +107,20 @@ def test_optimize_gait_command_records_the_search_and_the_variants(tmp_path, mon
 def test_start_outside_the_search_box_is_a_usage_error(tmp_path, capsys):
     assert main(["optimize-gait", "--period", "1000", "--out", str(tmp_path), "--quiet"]) == 2
     assert "--period" in capsys.readouterr().err
+
+
+def _square(x: float) -> float:
+    return x * x
+
+
+def test_task_runner_keeps_the_order_on_a_cluster_and_in_process() -> None:
+    """The variants' searches run as tasks on a Dask cluster (all at once) or one after another in this process;
+    either way the results come back in the order of the calls, and each finished task is reported once."""
+    import argparse
+
+    calls = [(_square, (float(k),)) for k in range(5)]
+    for workers in (2, 1):
+        seen: list[float] = []
+        with gait._task_runner(argparse.Namespace(workers=workers, scheduler=None), seen.append) as run:
+            assert run(calls) == [0.0, 1.0, 4.0, 9.0, 16.0]
+        assert sorted(seen) == [0.0, 1.0, 4.0, 9.0, 16.0]

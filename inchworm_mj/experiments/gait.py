@@ -19,13 +19,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 from scipy.optimize import minimize
 
 from inchworm_mj import outputs
+from inchworm_mj.fit import sweep
 from inchworm_mj.control.metrics import joule_energy_j
 from inchworm_mj.control.settings import GaitSettings, Variant, load_settings
 from inchworm_mj.cli import set_option_help
@@ -158,27 +160,26 @@ class Search:
 
 
 def optimize(params: Params, max_temp_c: float, settings: GaitSettings, start: tuple[float, float, float],
-             max_evaluations: int, on_evaluation: Callable[[], None] | None = None) -> Search:
+             max_evaluations: int) -> Search:
     """Nelder-Mead over (current, duty, period) from ``start`` (A, -, s), inside the ``settings``
     box, about ``max_evaluations`` simulations (the start is the first)."""
     box = (settings.current_bounds_a, settings.duty_bounds, settings.period_bounds_s)
     return _nelder_mead(lambda x: evaluate(params, *x), box, ("--current", "--duty", "--period"), start, max_temp_c,
-                        settings.simplex_step, max_evaluations, on_evaluation)
+                        settings.simplex_step, max_evaluations)
 
 
 def optimize_thermostat(params: Params, max_temp_c: float, settings: GaitSettings, start: tuple[float, float, float],
-                        max_evaluations: int, on_evaluation: Callable[[], None] | None = None) -> Search:
+                        max_evaluations: int) -> Search:
     """Nelder-Mead over the thermostat's (current, hot offset, cold offset) from ``start`` (A, K, K)."""
     box = (settings.thermostat_current_bounds_a, settings.hot_above_af_bounds_kelvin,
            settings.cold_above_mf_bounds_kelvin)
     return _nelder_mead(lambda x: evaluate_thermostat(params, *x, settings.cycles, settings.thermostat_max_s), box,
                         ("--current", "drive.hot_above_af_kelvin", "drive.cold_above_mf_kelvin"), start, max_temp_c,
-                        settings.simplex_step, max_evaluations, on_evaluation)
+                        settings.simplex_step, max_evaluations)
 
 
 def _nelder_mead(evaluate_at: Callable[[np.ndarray], Gait | ThermostatGait], box: tuple, names: tuple[str, ...],
-                 start: tuple[float, ...], max_temp_c: float, simplex_step: float, max_evaluations: int,
-                 on_evaluation: Callable[[], None] | None) -> Search:
+                 start: tuple[float, ...], max_temp_c: float, simplex_step: float, max_evaluations: int) -> Search:
     """Bounded Nelder-Mead in coordinates scaled to ``box`` from ``start``; the fastest gait under the limit."""
     lo, hi = np.array(box, float).T
     x0 = np.asarray(start, float)
@@ -190,8 +191,6 @@ def _nelder_mead(evaluate_at: Callable[[np.ndarray], Gait | ThermostatGait], box
     def objective(z: np.ndarray) -> float:
         gait = evaluate_at(lo + z * (hi - lo))
         history.append(gait)
-        if on_evaluation is not None:
-            on_evaluation()
         return score(gait, max_temp_c)
 
     z0 = (x0 - lo) / (hi - lo)
@@ -233,6 +232,48 @@ def _row(name: str, description: str, paper: Gait, search: Search, thermo: Searc
               if t else (None,) * 6), _ratio(thermo, search)]
 
 
+def _variant_square(params: Params, max_temp_c: float, settings: GaitSettings, base: tuple[float, float, float],
+                    start: tuple[float, float, float]) -> tuple[Gait, Search]:
+    """One design variant (``params`` already varied): its paper gait and its square-wave search from ``start``."""
+    return evaluate(params, *base), optimize(params, max_temp_c, settings, start, settings.variant_evaluations)
+
+
+def _simulations(result: object) -> int:
+    """Simulations a task's result took (a Search, a Gait, or a variant's triple)."""
+    if isinstance(result, Search):
+        return result.evaluations
+    if isinstance(result, tuple):
+        return sum(_simulations(r) for r in result)
+    return 1
+
+
+@contextmanager
+def _task_runner(args: argparse.Namespace, done: Callable[[object], None]) -> Iterator[Callable[[list], list]]:
+    """``run(calls)``: each ``(function, args)`` of ``calls`` run, results in order, ``done(result)`` as each ends.
+
+    On a Dask cluster (``--scheduler``, or a local one of ``--workers`` processes, default all cores), the
+    calls run at once; with ``--workers 1`` they run one after another in this process.
+    """
+    if args.workers == 1 and not args.scheduler:
+        def run_here(calls: list) -> list:
+            results = []
+            for function, call_args in calls:
+                results.append(function(*call_args))
+                done(results[-1])
+            return results
+        yield run_here
+        return
+    from distributed import as_completed
+
+    with sweep.dask_client(args.scheduler, args.workers) as client:
+        def run_there(calls: list) -> list:
+            futures = [client.submit(function, *call_args, pure=False) for function, call_args in calls]
+            for future in as_completed(futures):
+                done(future.result())
+            return [f.result() for f in futures]
+        yield run_there
+
+
 def run_optimize(args: argparse.Namespace) -> int:
     from inchworm_mj.cli import params_from_args
 
@@ -254,42 +295,48 @@ def run_optimize(args: argparse.Namespace) -> int:
     bar = Progress("optimize-gait (simulations)", not args.quiet)
     done = 0
 
-    def tick() -> None:
+    def tick(result: object) -> None:
         nonlocal done
-        done += 1
+        done += _simulations(result)
         bar(done, max(total, done))
 
-    search = optimize(params, max_temp_c, settings, start, evaluations, tick)
-    baseline = search.start if start == base else evaluate(params, *base)
-    if start != base:
-        tick()
-    if search.best is None:
-        raise ConfigError(f"--max-temp: no gait tried stays under {max_temp_c:g} C; allowed: a higher limit")
+    lo, hi = settings.thermostat_current_bounds_a
+    thermo_start = (min(max(start[0], lo), hi), params.drive.hot_above_af_kelvin, params.drive.cold_above_mf_kelvin)
+    with _task_runner(args, tick) as run:
+        # the main square-wave and thermostat searches are independent: at once; then the variants, at once
+        first = [(optimize, (params, max_temp_c, settings, start, evaluations)),
+                 (optimize_thermostat, (params, max_temp_c, settings, thermo_start, settings.thermostat_evaluations))]
+        if start != base:
+            first.append((evaluate, (params, *base)))
+        search, thermo, *rest = run(first)
+        baseline = rest[0] if rest else search.start
+        if search.best is None:
+            raise ConfigError(f"--max-temp: no gait tried stays under {max_temp_c:g} C; allowed: a higher limit")
+        best_start = (search.best.current_a, search.best.duty, search.best.period_s)
+        t = thermo.best or thermo.start
+        variant_thermo_start = (t.current_a, t.hot_above_af_kelvin, t.cold_above_mf_kelvin)
+        tasks = []
+        for v in searched:  # two tasks a variant (its square-wave and its thermostat search), to balance the workers
+            vp = variant_params(params, v)
+            tasks += [(_variant_square, (vp, max_temp_c, settings, base, best_start)),
+                      (optimize_thermostat, (vp, max_temp_c, settings, variant_thermo_start,
+                                             settings.thermostat_variant_evaluations))]
+        found = run(tasks)
+    by_variant = iter([(*found[i], found[i + 1]) for i in range(0, len(found), 2)])
     record = {**search.best.record(), "surface": params.surface.name, "max_temp_c": max_temp_c,
               "cycles": params.run.cycles, "evaluations": search.evaluations,
               "baseline": baseline.record()}
     if start != base:
         record["start"] = search.start.record()
-    lo, hi = settings.thermostat_current_bounds_a
-    thermo_start = (min(max(start[0], lo), hi), params.drive.hot_above_af_kelvin, params.drive.cold_above_mf_kelvin)
-    thermo = optimize_thermostat(params, max_temp_c, settings, thermo_start, settings.thermostat_evaluations, tick)
     if thermo.best is not None:
         record["thermostat"] = {**thermo.best.record(), "evaluations": thermo.evaluations,
                                 "speed_ratio": _ratio(thermo, search)}
-    best_start = (search.best.current_a, search.best.duty, search.best.period_s)
-    thermo_best = thermo.best or thermo.start
     rows = []
     for v in variants:
         if _is_identity(v):  # the main searches already are this variant
             rows.append(_row(v.name, v.description, baseline, search, thermo))
-            continue
-        vp = variant_params(params, v)
-        paper = evaluate(vp, *base)
-        tick()
-        square = optimize(vp, max_temp_c, settings, best_start, settings.variant_evaluations, tick)
-        rows.append(_row(v.name, v.description, paper, square, optimize_thermostat(
-            vp, max_temp_c, settings, (thermo_best.current_a, thermo_best.hot_above_af_kelvin,
-                                       thermo_best.cold_above_mf_kelvin), settings.thermostat_variant_evaluations, tick)))
+        else:
+            rows.append(_row(v.name, v.description, *next(by_variant)))
     bar(max(total, done), max(total, done))
     record["variants"] = [dict(zip(VARIANT_COLUMNS, r)) for r in rows]
     outputs.write_json(args.out / "gait.json", record)
@@ -332,7 +379,8 @@ def _print(record: dict, rows: list, args: argparse.Namespace) -> None:
 
 
 def register(sub: argparse._SubParsersAction, parents: dict) -> None:
-    p = sub.add_parser("optimize-gait", parents=[parents["run"](omit=("--drive",)), parents["output"]("out/gait")],
+    p = sub.add_parser("optimize-gait", parents=[parents["run"](omit=("--drive",)), parents["output"]("out/gait"),
+                                                 parents["parallel"]()],
                        help="fastest square-wave gait and thermostat under a peak SMA temperature, and the paper's "
                             "proposed improvements; writes DIR/gait.json and DIR/variants.csv")
     p.add_argument("--max-temp", type=float, metavar="C",

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from inchworm_mj import outputs
+from inchworm_mj.cli import positive_int
 from inchworm_mj.fit import friction, sweep
 from inchworm_mj.params import ConfigError, Params
 from inchworm_mj.progress import Progress
@@ -172,23 +173,6 @@ def run_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parallel_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("parallel")
-    g.add_argument("--workers", type=_positive_int, help="local worker processes (default: all cores)")
-    g.add_argument("--scheduler", help="address of an existing Dask scheduler (e.g. tcp://host:8786) "
-                                       "instead of a local cluster")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: a whole number >= 1")
-    return value
-
-
 def register(sub: argparse._SubParsersAction, parents: dict) -> None:
     p = sub.add_parser("tribometer", parents=[parents["model"](), parents["output"]("out/tribometer")],
                        help="drag a lone foot forward, backward, sideways; writes DIR/tribometer.csv, "
@@ -196,7 +180,8 @@ def register(sub: argparse._SubParsersAction, parents: dict) -> None:
     p.add_argument("--foot", choices=("rear", "front"), default="rear", help="whose coefficients (default: rear)")
     p.set_defaults(func=run_tribometer)
 
-    p = sub.add_parser("tune-friction", parents=[parents["run"](), parents["output"]("out/tune-friction")],
+    p = sub.add_parser("tune-friction", parents=[parents["run"](), parents["output"]("out/tune-friction"),
+                                                 parents["parallel"]()],
                        help="fit forward/backward friction to a displacement or a foot trace; "
                             "writes DIR/surface.toml, DIR/fit.json")
     what = p.add_mutually_exclusive_group(required=True)
@@ -207,13 +192,12 @@ def register(sub: argparse._SubParsersAction, parents: dict) -> None:
     p.add_argument("--forward-bounds", metavar="LO:HI", help="bounds of the forward static coefficient "
                                                              "(default: literature band of the surface, widened to take in its value)")
     p.add_argument("--backward-bounds", metavar="LO:HI", help="bounds of the backward static coefficient (default: as forward)")
-    p.add_argument("--grid", type=_positive_int, default=4, help="points per coefficient of the starting grid (default: 4)")
-    _parallel_options(p)
+    p.add_argument("--grid", type=positive_int, default=4, help="points per coefficient of the starting grid (default: 4)")
     p.set_defaults(func=run_tune)
 
-    p = sub.add_parser("sweep-friction", parents=[parents["run"](), parents["output"]("out/sweep-friction")],
+    p = sub.add_parser("sweep-friction", parents=[parents["run"](), parents["output"]("out/sweep-friction"),
+                                                  parents["parallel"]()],
                        help="crawl on a forward x backward grid in parallel; writes DIR/sweep.csv, DIR/heatmap.png")
     p.add_argument("--forward", required=True, metavar="START:STOP:COUNT", help="forward static coefficients")
     p.add_argument("--backward", required=True, metavar="START:STOP:COUNT", help="backward static coefficients")
-    _parallel_options(p)
     p.set_defaults(func=run_sweep)

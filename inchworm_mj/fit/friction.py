@@ -50,8 +50,11 @@ TRACE_NOISE_MM = 0.05  # [est] a camera-and-ruler trace: half a 0.1 mm reading; 
 PRIOR_WEIGHT = 0.05  # per unit of log(coefficient / base value), against a 1 mm displacement error
 FD_STEP = 0.005  # relative step of the finite-difference Jacobian: the crawl is smooth at this scale (the soles'
 # contacts have a memory, so no stick-slip wrinkles), and a trace's valley is narrow (correlation 0.99+): 3 % steps
-# straddled it and stalled the fit 5 % short of the truth along it (hence also the tight tolerances below: the walk
-# along the valley takes small steps)
+# straddled it and stalled the fit 5 % short of the truth along it
+# least_squares' (xtol, ftol): a trace fit walks its valley in small steps, so it stops only at MAX_ITERATIONS; a
+# displacement fit (one residual and a weak prior) is done when its steps are small
+TRACE_TOLERANCES = (1e-8, 1e-10)
+DISPLACEMENT_TOLERANCES = (1e-3, 1e-4)
 MAX_ITERATIONS = 12  # least-squares residual evaluations (each adds up to 2 Jacobian simulations)
 FAILED_RESIDUAL_MM = 1e3  # residual of a simulation that blew up
 DIGITS = 5  # coefficients are simulated (and written) rounded to 5 decimals
@@ -169,7 +172,7 @@ def confidence(jac: np.ndarray, residual: np.ndarray) -> tuple[tuple[float, floa
 
 def _search(params: Params, residuals: Callable[[dict, np.ndarray], np.ndarray], report: Callable[[np.ndarray], float],
             bounds: tuple[tuple[float, float], tuple[float, float]], run_many: RunMany, grid: int,
-            with_trace: bool, log: Log, intervals: bool = False) -> FitResult:
+            with_trace: bool, log: Log, tolerances: tuple[float, float], intervals: bool = False) -> FitResult:
     """Grid over ``bounds``, then bounded least squares from its best point; the best point simulated."""
     lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
     seen: dict[tuple[float, float], tuple[dict, np.ndarray]] = {}
@@ -202,7 +205,7 @@ def _search(params: Params, residuals: Callable[[dict, np.ndarray], np.ndarray],
     if not np.all((x0 > lo) & (x0 < hi)):
         x0 = np.clip(x0, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))  # least_squares wants it strictly inside
     least_squares(lambda x: evaluate([x])[0], x0, jac=jac, bounds=(lo, hi), x_scale=hi - lo,
-                  max_nfev=MAX_ITERATIONS, xtol=1e-8, ftol=1e-10, method="trf")
+                  max_nfev=MAX_ITERATIONS, xtol=tolerances[0], ftol=tolerances[1], method="trf")
     best = min(seen, key=lambda k: float(seen[k][1] @ seen[k][1]))
     out, r = seen[best]
     ci = corr = None
@@ -223,7 +226,8 @@ def fit_displacement(params: Params, target_mm_per_cycle: float,
             return np.array([FAILED_RESIDUAL_MM, 0.0, 0.0])
         return np.array([out["displacement_mm_per_cycle"] - target_mm_per_cycle, *(PRIOR_WEIGHT * (np.log(x) - prior))])
 
-    return _search(params, residuals, lambda r: abs(float(r[0])), bounds, run_many, grid, False, log)
+    return _search(params, residuals, lambda r: abs(float(r[0])), bounds, run_many, grid, False, log,
+                   DISPLACEMENT_TOLERANCES)
 
 
 @dataclass(frozen=True)
@@ -296,7 +300,7 @@ def fit_trace(params: Params, measured: Trace, bounds: tuple[tuple[float, float]
     def rms(r: np.ndarray) -> float:
         return float(np.sqrt(np.mean(r**2)))
 
-    return _search(params, residuals, rms, bounds, run_many, grid, True, log, intervals=True)
+    return _search(params, residuals, rms, bounds, run_many, grid, True, log, TRACE_TOLERANCES, intervals=True)
 
 
 # -- outputs -----------------------------------------------------------------------------
