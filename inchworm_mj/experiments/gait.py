@@ -164,7 +164,7 @@ def optimize(params: Params, max_temp_c: float, settings: GaitSettings, start: t
     """Nelder-Mead over (current, duty, period) from ``start`` (A, -, s), inside the ``settings``
     box, about ``max_evaluations`` simulations (the start is the first)."""
     box = (settings.current_bounds_a, settings.duty_bounds, settings.period_bounds_s)
-    return _nelder_mead(lambda x: evaluate(params, *x), box, ("--current", "--duty", "--period"), start, max_temp_c,
+    return _nelder_mead(lambda x: evaluate(params, *x), box, SQUARE_NAMES, start, max_temp_c,
                         settings.simplex_step, max_evaluations)
 
 
@@ -178,14 +178,22 @@ def optimize_thermostat(params: Params, max_temp_c: float, settings: GaitSetting
                         settings.simplex_step, max_evaluations)
 
 
+SQUARE_NAMES = ("--current", "--duty", "--period")
+
+
+def check_start(names: tuple[str, ...], start: tuple[float, ...], box: tuple) -> None:
+    """Refuse a starting point outside the search box (one line naming the option)."""
+    for name, value, (a, b) in zip(names, start, box):
+        if not a <= value <= b:
+            raise ConfigError(f"{name}: starting gait {value:g} is outside the search box; allowed: {a:g} to {b:g}")
+
+
 def _nelder_mead(evaluate_at: Callable[[np.ndarray], Gait | ThermostatGait], box: tuple, names: tuple[str, ...],
                  start: tuple[float, ...], max_temp_c: float, simplex_step: float, max_evaluations: int) -> Search:
     """Bounded Nelder-Mead in coordinates scaled to ``box`` from ``start``; the fastest gait under the limit."""
+    check_start(names, start, box)
     lo, hi = np.array(box, float).T
     x0 = np.asarray(start, float)
-    for name, value, a, b in zip(names, x0, lo, hi):
-        if not a <= value <= b:
-            raise ConfigError(f"{name}: starting gait {value:g} is outside the search box; allowed: {a:g} to {b:g}")
     history: list[Gait | ThermostatGait] = []
 
     def objective(z: np.ndarray) -> float:
@@ -302,6 +310,7 @@ def run_optimize(args: argparse.Namespace) -> int:
 
     lo, hi = settings.thermostat_current_bounds_a
     thermo_start = (min(max(start[0], lo), hi), params.drive.hot_above_af_kelvin, params.drive.cold_above_mf_kelvin)
+    check_start(SQUARE_NAMES, start, (settings.current_bounds_a, settings.duty_bounds, settings.period_bounds_s))
     with _task_runner(args, tick) as run:
         # the main square-wave and thermostat searches are independent: at once; then the variants, at once
         first = [(optimize, (params, max_temp_c, settings, start, evaluations)),
