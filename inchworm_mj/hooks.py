@@ -34,7 +34,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
-MAX_ROWS = 64  # native rows at once (a robot uses 2)
+MAX_ROWS = 256  # native rows open at once (a robot uses 3: its feet and its force-law ramp)
 ROW_WORDS = 32  # int64 words per row
 ADDRESS, ARMED = 0, 1  # the columns every row starts with: its MjData's address, steps left to run
 REGISTRY = np.zeros((MAX_ROWS, ROW_WORDS), dtype=np.int64)  # fixed buffer: the native callback holds its address
