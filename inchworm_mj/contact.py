@@ -18,9 +18,10 @@ while nothing slides. The contact point is therefore kept in the foot's frame an
 the contact centroid every :data:`ROLL_CHECK_S` (:meth:`BristledFoot.follow_contacts`; tipping
 takes seconds).
 
-Two ways to run the step: :meth:`BristledFoot.update` from a Python hook (the tribometer), or
-:func:`step_foot_row` on the foot's row of :data:`inchworm_mj.hooks.REGISTRY` (the robot: a native
-callback, no Python per step). Both call :func:`foot_step` on the same arrays.
+One way to run the step, :func:`step_foot_row` on the foot's row of buffer addresses
+(:meth:`BristledFoot.row`), called two ways: from the robot's native callback (its rows of
+:data:`inchworm_mj.hooks.REGISTRY`, no Python per step), or by :meth:`BristledFoot.update` from a
+Python hook (the tribometer).
 """
 
 from __future__ import annotations
@@ -126,21 +127,18 @@ class BristledFoot:
                 raise KeyError(f"model has no {obj.name} named {name}_{suffix}")
             return i
 
-        self._static, self._kinetic = tuple(friction.static), tuple(friction.kinetic)
         self._k, self._w = np.ascontiguousarray(law.k, dtype=float), np.ascontiguousarray(law.w, dtype=float)
         self.z = np.zeros((len(law.k), 2))  # element deflections (m)
         self.age = np.full(len(law.k), SETTLED_AGE_S)  # age of each element's tip contacts (s)
+        self._limits = np.array([*friction.static, *friction.kinetic], dtype=float)  # static, kinetic [fwd, back, side]
         self._dt = float(model.opt.timestep)
-        self._damping_rate = law.damping_time_s / self._dt
         # the tips' share of the normal load follows the foot's through the bristles' own viscoelastic
-        # response (retardation time tau): a first-order lag, so a one-step spike of the soft contact's
-        # normal force does not move every element's slip limit at once
-        self._load_gain = self._dt / (self._dt + law.damping_time_s)
+        # response (retardation time tau): a first-order lag (gain dt / (dt + tau)), so a one-step spike of the
+        # soft contact's normal force does not move every element's slip limit at once
+        load_gain = self._dt / (self._dt + law.damping_time_s)
+        # foot_step's scalars: dt, load gain, memory length, healing time, damping time in steps
+        self._scalars = np.array([self._dt, load_gain, law.memory_m, law.heal_s, law.damping_time_s / self._dt])
         self._load = np.array([math.nan])  # the tips' normal load (N), lagging the contact's; NaN: no step yet
-        self._memory, self._heal = law.memory_m, law.heal_s
-        # the same values as buffers, for the native path (BristledFoot.row)
-        self._limits = np.array([*self._static, *self._kinetic])
-        self._scalars = np.array([self._dt, self._load_gain, self._memory, self._heal, self._damping_rate])
         self._out = np.zeros(1)  # elements sliding at the last step
         self._steps = 0
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
@@ -156,6 +154,7 @@ class BristledFoot:
         self._body_pos, self._body_mat, self._com = data.xpos[body], data.xmat[body], data.xipos[body]
         self._xfrc = data.xfrc_applied[body]
         self._local = np.array(model.site_pos[self.site], dtype=float)  # contact point in the foot frame (m): the sole centre
+        self._row = np.array(self.row(), dtype=np.int64)  # for update(): the same row the native path runs
 
     @property
     def sliding(self) -> bool:
@@ -172,10 +171,7 @@ class BristledFoot:
         if self._steps % whole_steps(ROLL_CHECK_S, self._dt) == 0:
             self.follow_contacts(d)
         self._steps += 1
-        self._out[0] = foot_step(self.z, self.age, self._k, self._w, self._static, self._kinetic, self._local,
-                                 self._body_pos, self._body_mat, self._cvel, self._root_com, self._com,
-                                 self._contact_forces, self._load, self._xfrc, self._dt, self._load_gain,
-                                 self._memory, self._heal, self._damping_rate)
+        step_foot_row(self._row)
 
     def row(self) -> list[int]:
         """This foot as the payload of a native row: sizes, then buffer addresses (:func:`step_foot_row`

@@ -52,17 +52,16 @@ def float_array(address: int, shape: tuple[int, ...]) -> np.ndarray:
 
 
 if numba is not None:
-    @intrinsic
-    def _float_pointer(typingctx, address):
-        def codegen(context, builder, signature, args):
-            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-        return types.CPointer(types.float64)(address), codegen
+    def _pointer_to(dtype: "types.Type"):
+        """An intrinsic that turns an int64 address into a pointer to ``dtype``."""
+        @intrinsic
+        def pointer(typingctx, address):
+            def codegen(context, builder, signature, args):
+                return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+            return types.CPointer(dtype)(address), codegen
+        return pointer
 
-    @intrinsic
-    def _int_pointer(typingctx, address):
-        def codegen(context, builder, signature, args):
-            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-        return types.CPointer(types.int64)(address), codegen
+    _float_pointer, _int_pointer = _pointer_to(types.float64), _pointer_to(types.int64)
 
     @intrinsic
     def _pointer_address(typingctx, pointer):
