@@ -2,11 +2,12 @@
 
 Prints, in one run:
 - the real-time factor of a full simulated cycle (sim s per wall s, recording at 10 Hz), best of
-  ``--cycles`` runs (the first run also pays numba's cache load);
+  ``--cycles`` runs (the first run also pays numba's cache load), and the share of it spent at rest
+  (SMA intervals without physics steps);
 - the per-step cost of the robot with its per-step work (native soles and force-law ramp every
-  step, the SMA update, drive and contact points every ``contact.sma_step_s``) against the bare
-  MuJoCo step of the same model with the callback off (SMA state, spring law and feet frozen),
-  measured alternately from the same mid-gait states, best of ``--repeats``;
+  step, the SMA update, drive and contact points every ``contact.sma_step_s``; resting off, so every
+  step is taken) against the bare MuJoCo step of the same model with the callback off (SMA state,
+  spring law and feet frozen), measured alternately from the same mid-gait states, best of ``--repeats``;
 - the same figures for a bare MuJoCo chain of the same size (8 bodies, a free joint and 4 hinges,
   two box feet on a plane with normal-only contacts, one tendon actuator; no hook), resting;
 - as a quoted reference, PyElastica 1.0 on the same work (measured on this machine by an earlier
@@ -126,6 +127,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
     params = load_params(overrides={"run": {"cycles": 1}})
+    stepping = load_params(overrides={"run": {"cycles": 1}, "contact": {"rest_speed_m_s": 0.0}})
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
     walls = []
@@ -133,17 +135,19 @@ def main() -> None:
         result = simulate(params)
         walls.append(result.wall_s)
     best = min(walls)
+    summary = result.summary()
     steps_per_cycle = CYCLE_S / result.params.contact.timestep_s
     step_ms = result.params.contact.timestep_s * 1e3
     print(f"full 240 s cycle: {best:.2f} s wall (best of {len(walls)}: "
           f"{', '.join(f'{w:.2f}' for w in walls)}) -> real-time factor {CYCLE_S / best:.0f} (target >= 120), "
-          f"{best / steps_per_cycle * 1e6:.1f} us per {step_ms:g} ms step overall "
-          f"({result.summary()['displacement_mm_per_cycle']:.2f} mm/cycle)")
+          f"{best / steps_per_cycle * 1e6:.1f} us per {step_ms:g} ms of simulated time overall "
+          f"({summary['displacement_mm_per_cycle']:.2f} mm/cycle); at rest (no physics steps) "
+          f"{summary['rested_frac'] * 100:.0f} % of the cycle")
 
     with Simulation(params) as sim:
         nbody, nv = sim.model.nbody, sim.model.nv
     for label, t in (("heating, transforming", 18.0), ("hot hold", 40.0), ("cooling", 150.0)):
-        hook, bare = robot_step_costs(params, t, args.steps, args.repeats)
+        hook, bare = robot_step_costs(stepping, t, args.steps, args.repeats)
         print(f"robot ({nbody} bodies, nv {nv}), {label} (t = {t:.0f} s): {hook:.1f} us/step with soles and SMA, "
               f"{bare:.1f} us/step bare MuJoCo (callback off) -> overhead x{hook / bare:.2f}")
     chain, cb, cv = chain_step_cost(args.steps, args.repeats)

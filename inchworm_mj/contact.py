@@ -173,6 +173,10 @@ class BristledFoot:
         self._steps += 1
         step_foot_row(self._row)
 
+    def rest(self, duration_s: float) -> None:
+        """``duration_s`` at rest (the foot does not move): every element's tips hold, so their contacts age."""
+        self.age += duration_s
+
     def row(self) -> list[int]:
         """This foot as the payload of a native row: sizes, then buffer addresses (:func:`step_foot_row`
         reads them in this order)."""

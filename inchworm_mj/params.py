@@ -207,12 +207,14 @@ MAX_SMA_STEP_S = 0.05  # a longer SMA update would lag the drive's switching by 
 
 @dataclass(frozen=True)
 class ContactParams:
-    """Integrator and contact settings (s, m/s)."""
+    """Integrator, contact and rest settings (s, m/s, N)."""
 
     timestep_s: float = _positive()
     contact_timeconst_s: float = _positive()
     stribeck_speed_m_s: float = _positive()
     sma_step_s: float = _positive()
+    rest_speed_m_s: float = _nonneg()
+    rest_force_n: float = _nonneg()
 
     def __post_init__(self) -> None:
         _check_rules(self, "contact")

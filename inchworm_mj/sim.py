@@ -95,12 +95,20 @@ class Simulation:
         self._roll_steps = self._sma_steps * whole_steps(ROLL_CHECK_S, self._sma_steps * self._dt)
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
-        self._t0 = 0.0
+        self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
         self._driving = False  # heater off while settling
+        self._resting = False  # this SMA interval takes no physics steps (Simulation.step)
+        self.rested_s = 0.0  # simulated time spent at rest, without physics steps (s)
+        self._rest_force_at = 0.0  # actuator force (N, <= 0) the robot rests at: the law's when it last stepped
+        self._unaged_s = 0.0  # time rested that the soles' contact ages have not yet been advanced by (s)
+        self._unchecked = False  # physics steps taken since the last check()
+        self._rest_speed, self._rest_force = params.contact.rest_speed_m_s, params.contact.rest_force_n
         mujoco.mj_forward(m, self.data)
         # views into fixed buffers, made once (each attribute access builds a new view)
-        self._act, self._ctrl = self.data.act, self.data.ctrl
-        self._length = self.data.actuator_length
+        d = self.data
+        self._act, self._ctrl, self._qvel, self._qacc = d.act, d.ctrl, d.qvel, d.qacc
+        self._length, self._force, self._ten_length = d.actuator_length, d.actuator_force, d.ten_length
+        self._site_xpos, self._subtree_com = d.site_xpos, d.subtree_com
         self._bias = m.actuator_biasprm[self._actuator]
         self._bias[2] = -params.spring.damping_n_s_m  # force -= c dL/dt while taut (implicit in implicitfast)
         # the force law's ramp: bias[0:2] from _law_from to _law_to over the interval, _ramp = [steps done, steps]
@@ -110,87 +118,135 @@ class Simulation:
         hooks.install_rows(self.data, [[FOOT_ROW, *f.row()] for f in self._feet] + [ramp], step_robot,
                            (self._feet, self._law_from, self._law_to, self._ramp))
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
-        self._t0 = self.data.time
+        self._start_step = self._steps
+        self.rested_s = 0.0
         self._driving = True
 
     # -- state ---------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
-        """Drive time (s)."""
-        return self.data.time - self._t0
+        """Drive time (s): whole steps since the drive started (MuJoCo's ``data.time`` sums them in floating
+        point, so it can land either side of a switching time, depending on how the steps were taken)."""
+        return (self._steps - self._start_step) * self._dt
 
     @property
     def current_a(self) -> float:
-        return float(self.data.ctrl[self._actuator])
+        return float(self._ctrl[self._actuator])
 
     @property
     def sma_temp_k(self) -> float:
-        return float(self.data.act[self._act_adr])
+        return float(self._act[self._act_adr])
 
     @property
     def martensite_frac(self) -> float:
-        return float(self.data.act[self._act_adr + 1])
+        return float(self._act[self._act_adr + 1])
 
     @property
     def sma_force_n(self) -> float:
-        return -float(self.data.actuator_force[self._actuator])
+        return -float(self._force[self._actuator])
 
     @property
     def sma_length_m(self) -> float:
-        return float(self.data.ten_length[self._tendon])
+        return float(self._ten_length[self._tendon])
 
     def foot_x_m(self, which: int) -> float:
         """Sole-centre x (m) of foot 0 (rear) or 1 (front)."""
-        return float(self.data.site_xpos[self._feet[which].site, 0])
+        return float(self._site_xpos[self._feet[which].site, 0])
 
     @property
     def com_x_m(self) -> float:
-        return float(self.data.subtree_com[self._root, 0])
+        return float(self._subtree_com[self._root, 0])
 
     def sample(self) -> tuple[float, ...]:
         """One trajectory row (order of :attr:`Trajectory.names`)."""
-        d, rear, front = self.data, self._feet[0], self._feet[1]
+        rear, front = self._feet
+        x = self._site_xpos
         return (
             self.time_s, self.current_a, self.sma_temp_k, self.martensite_frac, self.sma_force_n,
-            self.sma_length_m, d.site_xpos[rear.site, 0], d.site_xpos[front.site, 0], self.com_x_m,
-            d.site_xpos[rear.site, 2], d.site_xpos[front.site, 2], float(not rear.sliding), float(not front.sliding),
+            self.sma_length_m, float(x[rear.site, 0]), float(x[front.site, 0]), self.com_x_m,
+            float(x[rear.site, 2]), float(x[front.site, 2]), float(not rear.sliding), float(not front.sliding),
         )
 
     # -- stepping ------------------------------------------------------------------------
-    def _update_sma(self) -> None:
-        """The slow part of the step, once per SMA update: contact points, heater current, SMA state and force law."""
+    def _update_sma(self) -> bool:
+        """The slow part of the step, once per SMA update: contact points, heater current, SMA state and force
+        law. Returns whether the interval rests: the robot is at rest (:meth:`at_rest`) and the new law's force at
+        the spring's length is within ``contact.rest_force_n`` of the force the robot came to rest at (so a slow
+        drift cannot pile up unseen), and no step is taken."""
         d = self.data
-        if self._steps % self._roll_steps == 0:
+        resting = self.at_rest()
+        if not resting and self._steps % self._roll_steps == 0:
             for foot in self._feet:
                 foot.follow_contacts(d)
         a, adr, act = self._actuator, self._act_adr, self._act
-        current = self.drive.current(d.time - self._t0, act[adr], act[adr + 1]) if self._driving else 0.0
+        state = act[adr:self._act_end].tolist()
+        current = self.drive.current(self.time_s, state[0], state[1]) if self._driving else 0.0
         self._ctrl[a] = current
         length = float(self._length[a])
         # the wire's stress over the interval is the tension at its start (length rate 0): the rate carries
         # the body's vibration (tens of Hz), which extrapolated over the interval would shake the transformation
-        state = self.sma.step(act[adr:self._act_end].tolist(), current, length, 0.0, self._sma_steps * self._dt)
+        state = self.sma.step(state, current, length, 0.0, self._sma_steps * self._dt)
         act[adr:self._act_end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])
-        self._law_from[:] = self._bias[:2]
-        self._law_to[0], self._law_to[1] = slope * length - tension, -slope  # force = -tension (affine in L)
+        offset, rate = slope * length - tension, -slope  # force = -tension (affine in L)
+        bias = self._bias
+        if not self._resting:  # the last interval was stepped: the robot sits at the force of the law it reached
+            applied, rate_applied = bias[:2].tolist()
+            self._rest_force_at = min(0.0, applied + rate_applied * length)
+        if resting and abs(min(0.0, offset + rate * length) - self._rest_force_at) <= self._rest_force:
+            # the force at this length has not moved from the one the robot rests at: the new law is applied
+            # at once (nothing steps with it), so a wake-up ramps from the last interval's law as when stepping
+            bias[0], bias[1] = offset, rate
+            return True
+        self._law_from[:] = bias[:2]
+        self._law_to[0], self._law_to[1] = offset, rate
         self._ramp[0] = 0.0
+        return False
+
+    def at_rest(self) -> bool:
+        """Neither foot slides and every generalised velocity stays below ``contact.rest_speed_m_s`` (m/s, rad/s)
+        over an SMA interval at the last step's acceleration: |v| + |a| dt_sma (a state released from rest, or
+        one swinging through zero velocity, has accelerations of m/s^2 and is not at rest)."""
+        if self._rest_speed <= 0.0 or self._feet[0].sliding or self._feet[1].sliding:
+            return False
+        return still(self._qvel, self._qacc, self._sma_steps * self._dt, self._rest_speed)
 
     def step(self, nstep: int = 1) -> None:
-        """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them)."""
+        """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them; an interval at rest
+        only advances the time, the SMA state and the soles' contact ages)."""
         m, d, every = self.model, self.data, self._sma_steps
         while nstep > 0:
             phase = self._steps % every
             if phase == 0:
-                self._update_sma()
+                self._resting = self._update_sma()
             k = min(every - phase, nstep)
-            hooks.arm(d, k)
-            mujoco.mj_step(m, d, k)
+            if self._resting:  # nothing moves: MuJoCo's state stays as the last step left it
+                d.time += k * self._dt
+                self._unaged_s += k * self._dt
+            else:
+                self._age_soles()
+                hooks.arm(d, k)
+                mujoco.mj_step(m, d, k)
+                self._unchecked = True
             self._steps += k
             nstep -= k
+        self._age_soles()
+
+    def _age_soles(self) -> None:
+        """Age the soles' contacts by the time rested since they last were (they hold at rest)."""
+        if self._unaged_s:
+            for foot in self._feet:
+                foot.rest(self._unaged_s)
+            self.rested_s += self._unaged_s
+            self._unaged_s = 0.0
 
     def check(self) -> None:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
+        if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
+            raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
+        if not self._unchecked:  # no physics step since the last check
+            return
+        self._unchecked = False
         d = self.data
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(np.isfinite(d.qvel)):
             raise SimulationError(
@@ -203,8 +259,6 @@ class Simulation:
                 f"simulation blew up at t = {self.time_s:.3f} s (robot speed {speed:.1f} m/s); "
                 f"reduce contact.timestep_s (now {self._dt} s; the default 0.002 is converged) or check the spring "
                 f"and body stiffness ([spring] shear moduli, body.young_pa)")
-        if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
-            raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
 
     def advance_to(self, t_s: float, every: int = 0, on_sample: Callable[[], None] | None = None) -> None:
         """Step until drive time ``t_s``; call ``on_sample`` every ``every`` steps."""
@@ -230,6 +284,15 @@ class Simulation:
 
 
 FOOT_ROW, RAMP_ROW = 0, 1  # kinds of native row (column 2 of a row of hooks.REGISTRY)
+
+
+@_native(cache=True)
+def still(qvel: np.ndarray, qacc: np.ndarray, horizon_s: float, speed: float) -> bool:
+    """Whether every |velocity| + |acceleration| ``horizon_s`` is below ``speed`` (generalised, m/s or rad/s)."""
+    for i in range(qvel.shape[0]):
+        if abs(qvel[i]) + abs(qacc[i]) * horizon_s >= speed:
+            return False
+    return True
 
 
 @_native(cache=True)
@@ -282,6 +345,7 @@ class Result:
     trajectory: Trajectory
     wall_s: float
     sim_s: float
+    rested_s: float = 0.0  # drive time spent at rest, without physics steps (Simulation.step)
 
     def summary(self) -> dict:
         """The user-facing summary (units in the key names)."""
@@ -307,6 +371,7 @@ class Result:
             "drive_cycle_s": settled_cycle_s(traj.array("t_s"), traj.array("current_a")),
             "wall_s": self.wall_s,
             "realtime_factor": self.sim_s / self.wall_s if self.wall_s > 0 else float("inf"),
+            "rested_frac": self.rested_s / self.sim_s if self.sim_s > 0 else 0.0,
         }
 
 
@@ -329,4 +394,4 @@ def simulate(params: Params, drive: Drive | None = None,
         sim.advance_to(duration, every, on_sample)
         if progress is not None:
             progress(duration, duration)
-    return Result(params, traj, time.perf_counter() - start, duration)
+    return Result(params, traj, time.perf_counter() - start, duration, sim.rested_s)

@@ -23,8 +23,9 @@ def test_same_inputs_same_outputs_bit_for_bit() -> None:
 
 
 def test_robot_held_hot_stays_put() -> None:
-    """Heated at a constant current until the temperature settles, the feet move < 0.02 mm in 90 s."""
-    p = load_params(overrides={"run": {"settle_s": 0.5}})
+    """Heated at a constant current until the temperature settles, the feet move < 0.02 mm in 90 s (every step
+    taken: resting would hold them by construction)."""
+    p = load_params(overrides={"run": {"settle_s": 0.5}, "contact": {"rest_speed_m_s": 0.0}})
     with Simulation(p, Constant(2.5)) as sim:
         sim.advance_to(300.0)  # > 6 thermal time constants
         temp = sim.sma_temp_k
@@ -92,14 +93,61 @@ def test_force_law_ramp_reaches_the_new_law_at_the_update_interval() -> None:
     assert hooks.float_array(row[1], (2,)).tolist() == target.tolist()
 
 
-def test_sma_update_interval_is_converged() -> None:
+@pytest.fixture(scope="module")
+def wood_cycle() -> dict:
+    """Summary of one default cycle of the paper's drive on wood (the surface whose holding foot is closest
+    to slipping). Its users carry ``xdist_group("wood_cycle")``, so the cycle runs once."""
+    return simulate(load_params(overrides=WOOD)).summary()
+
+
+WOOD = {"run": {"cycles": 1, "surface": "wood"}}
+
+
+@pytest.mark.xdist_group("wood_cycle")
+def test_sma_update_interval_is_converged(wood_cycle) -> None:
     """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (20 ms); updated
-    at every 2 ms step instead, the paper's cycle on wood (the surface whose holding foot is closest to
-    slipping) crawls within 0.3 % and with the same holding-foot back-slip within 3 %. (Extrapolating the
-    wire's stress with the instantaneous length rate over 10 ms instead moved this crawl by 13 %.)"""
-    base = {"run": {"cycles": 1, "surface": "wood"}}
-    coarse = simulate(load_params(overrides=base)).summary()
-    fine = simulate(load_params(overrides={**base, "contact": {"sma_step_s": 0.002}})).summary()
+    at every 2 ms step instead, the paper's cycle on wood crawls within 0.3 % and with the same holding-foot
+    back-slip within 3 %. (Extrapolating the wire's stress with the instantaneous length rate over 10 ms
+    instead moved this crawl by 13 %.)"""
+    coarse = wood_cycle
+    fine = simulate(load_params(overrides={**WOOD, "contact": {"sma_step_s": 0.002}})).summary()
     assert coarse["displacement_mm_per_cycle"] == pytest.approx(fine["displacement_mm_per_cycle"], rel=0.003)
     assert coarse["holding_backslip_mm_per_stroke"] == pytest.approx(fine["holding_backslip_mm_per_stroke"], rel=0.03)
     assert coarse["max_sma_temp_c"] == pytest.approx(fine["max_sma_temp_c"], abs=0.05)
+
+
+@pytest.mark.xdist_group("wood_cycle")
+def test_resting_changes_nothing_but_the_cost(wood_cycle) -> None:
+    """Intervals at rest skip their physics steps. In the paper's cycle the robot is at rest for most of
+    the time (the hot hold and the cold rest: the spring's phase is complete, so its force is constant);
+    taking every step instead gives the same crawl within 0.05 %, the same back-slip within 0.5 % and the
+    same peak temperature within 0.01 K."""
+    rested = wood_cycle
+    stepped = simulate(load_params(overrides={**WOOD, "contact": {"rest_speed_m_s": 0.0}})).summary()
+    assert stepped["rested_frac"] == 0.0
+    assert rested["rested_frac"] > 0.5
+    assert rested["displacement_mm_per_cycle"] == pytest.approx(stepped["displacement_mm_per_cycle"], rel=5e-4)
+    assert rested["holding_backslip_mm_per_stroke"] == pytest.approx(stepped["holding_backslip_mm_per_stroke"],
+                                                                      rel=5e-3)
+    assert rested["max_sma_temp_c"] == pytest.approx(stepped["max_sma_temp_c"], abs=0.01)
+
+
+def test_a_body_let_go_is_not_at_rest() -> None:
+    """At rest means settled, not merely still: the robot let go above the floor has zero velocity but
+    falls at g, and is not at rest; settled on the floor with the heater off, it is, and an interval there
+    moves nothing, ages the soles' contacts by the interval and advances the time."""
+    import mujoco
+
+    with Simulation(load_params(overrides={"run": {"settle_s": 0.5}})) as sim:
+        assert sim.at_rest()
+        before = sim.data.qpos.copy(), [f.age.copy() for f in sim._feet], sim.data.time
+        sim.step(sim._sma_steps * 3)
+        interval = sim._sma_steps * 3 * sim.model.opt.timestep
+        assert np.array_equal(sim.data.qpos, before[0])
+        assert all(np.allclose(f.age, a + interval, rtol=0, atol=1e-9) for f, a in zip(sim._feet, before[1]))
+        assert sim.data.time == pytest.approx(before[2] + interval, abs=1e-12)
+        assert sim.rested_s == pytest.approx(interval, abs=1e-12)
+        mujoco.mj_resetData(sim.model, sim.data)  # the initial pose, still, above the floor
+        mujoco.mj_forward(sim.model, sim.data)
+        assert np.max(np.abs(sim.data.qvel)) == 0.0
+        assert not sim.at_rest()
