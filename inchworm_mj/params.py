@@ -220,7 +220,7 @@ class ContactParams:
         _check_rules(self, "contact")
         if self.sma_step_s > MAX_SMA_STEP_S:
             raise ConfigError(f"contact.sma_step_s: got {self.sma_step_s!r}; allowed: up to {MAX_SMA_STEP_S} s "
-                              f"(the SMA's thermal and phase changes are resolved; the default 0.02 is converged)")
+                              f"(the SMA's thermal and phase changes are resolved; the default 0.05 is converged)")
 
 
 @dataclass(frozen=True)

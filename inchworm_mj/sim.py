@@ -11,8 +11,8 @@ step along its ramp from the last SMA update's law to this one's. This runs as n
 
 Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step``
 calls:
-1. every ``contact.ROLL_CHECK_S`` (40 ms), the feet's contact points are re-read from their
-   contacts (a foot tipping onto an edge);
+1. at the updates nearest every ``contact.ROLL_CHECK_S`` (40 ms; so every update at the default
+   50 ms), the feet's contact points are re-read from their contacts (a foot tipping onto an edge);
 2. the drive sets the heater current (it is given the true SMA temperature and phase; a
    closed-loop drive passes them through its sensor model), held until the next update;
 3. the SMA state act = [T (K), xi, kinetic fronts (embedded: + T_sleeve)] of the tendon actuator
@@ -23,8 +23,11 @@ calls:
    damping, reached over the interval's steps by a linear ramp from the previous law (the state
    varies smoothly, so does the force); MuJoCo evaluates it at every physics step's length, and
    ``forcerange`` clamps it to tension (connectors cannot push, a slack spring does not damp).
-The SMA's thermal and phase time scales are seconds, so a 20 ms update changes the crawl by
-less than the time step does (docs/architecture.md). Step only through :meth:`Simulation.step`
+The SMA's thermal and phase time scales are seconds: a 50 ms update moves one cycle's crawl by
+at most 0.1 % from updating at every step (docs/architecture.md).
+An SMA interval at rest takes no physics step (:meth:`Simulation.at_rest`, docs/architecture.md
+"Rest"): the robot sits in equilibrium with both feet held and the spring's force unchanged
+(91 % of the paper's cycle), so only the time, the SMA state and the soles' contact ages advance. Step only through :meth:`Simulation.step`
 or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward`` from outside does not advance the
 soles (they are armed step by step, :func:`inchworm_mj.hooks.arm`).
 """

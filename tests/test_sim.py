@@ -67,7 +67,8 @@ def test_soles_advance_only_in_the_robots_own_steps() -> None:
     not move the soles' elements (they are armed step by step). A step of the robot does move them."""
     import mujoco
 
-    with Simulation(load_params(overrides={"run": {"settle_s": 0.5}}), Constant(4.0)) as sim:
+    every_step = {"run": {"settle_s": 0.5}, "contact": {"rest_speed_m_s": 0.0}}  # steps taken even at rest
+    with Simulation(load_params(overrides=every_step), Constant(4.0)) as sim:
         sim.advance_to(19.5)  # heated: the spring pulls and the soles' elements are deflected
         feet = sim._feet
         before = [f.z.copy() for f in feet]
@@ -105,7 +106,7 @@ WOOD = {"run": {"cycles": 1, "surface": "wood"}}
 
 @pytest.mark.xdist_group("wood_cycle")
 def test_sma_update_interval_is_converged(wood_cycle) -> None:
-    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (20 ms); updated
+    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (50 ms); updated
     at every 2 ms step instead, the paper's cycle on wood crawls within 0.3 % and with the same holding-foot
     back-slip within 3 %. (Extrapolating the wire's stress with the instantaneous length rate over 10 ms
     instead moved this crawl by 13 %.)"""
