@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Callable, Iterator
 
 import numpy as np
-from scipy.optimize import minimize
 
 from inchworm_mj import outputs
 from inchworm_mj.fit import sweep
@@ -204,6 +203,8 @@ def _nelder_mead(evaluate_at: Callable[[np.ndarray], Gait | ThermostatGait], box
     z0 = (x0 - lo) / (hi - lo)
     steps = np.where(z0 < 0.5, 1.0, -1.0) * simplex_step  # each edge points into the box
     simplex = np.vstack([z0, z0 + np.diag(steps)])
+    from scipy.optimize import minimize  # on use: ~1 s to import
+
     minimize(objective, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(x0),
              options={"maxfev": max_evaluations, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-6})
     feasible = [g for g in history if g.max_sma_temp_c <= max_temp_c]

@@ -35,7 +35,6 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from inchworm_mj import outputs
 from inchworm_mj.friction import BACKWARD, FORWARD
@@ -204,6 +203,8 @@ def _search(params: Params, residuals: Callable[[dict, np.ndarray], np.ndarray],
 
     if not np.all((x0 > lo) & (x0 < hi)):
         x0 = np.clip(x0, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))  # least_squares wants it strictly inside
+    from scipy.optimize import least_squares  # on use: ~1 s to import
+
     least_squares(lambda x: evaluate([x])[0], x0, jac=jac, bounds=(lo, hi), x_scale=hi - lo,
                   max_nfev=MAX_ITERATIONS, xtol=tolerances[0], ftol=tolerances[1], method="trf")
     best = min(seen, key=lambda k: float(seen[k][1] @ seen[k][1]))
