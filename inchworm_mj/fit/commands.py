@@ -192,7 +192,8 @@ def register(sub: argparse._SubParsersAction, parents: dict) -> None:
     p.add_argument("--forward-bounds", metavar="LO:HI", help="bounds of the forward static coefficient "
                                                              "(default: literature band of the surface, widened to take in its value)")
     p.add_argument("--backward-bounds", metavar="LO:HI", help="bounds of the backward static coefficient (default: as forward)")
-    p.add_argument("--grid", type=positive_int, default=4, help="points per coefficient of the starting grid (default: 4)")
+    p.add_argument("--grid", type=positive_int, default=friction.GRID,
+                   help=f"points per coefficient of the starting grid (default: {friction.GRID})")
     p.set_defaults(func=run_tune)
 
     p = sub.add_parser("sweep-friction", parents=[parents["run"](), parents["output"]("out/sweep-friction"),

@@ -51,9 +51,13 @@ FD_STEP = 0.005  # relative step of the finite-difference Jacobian: the crawl is
 # contacts have a memory, so no stick-slip wrinkles), and a trace's valley is narrow (correlation 0.99+): 3 % steps
 # straddled it and stalled the fit 5 % short of the truth along it
 # least_squares' (xtol, ftol): a trace fit walks its valley in small steps, so it stops only at MAX_ITERATIONS; a
-# displacement fit (one residual and a weak prior) is done when its steps are small
+# displacement fit (one residual and a weak prior) is done when its steps are below 1 % of the coefficients: the
+# crawl then moves by ~0.03 mm/cycle (0.4 %), below a ruler's 0.1 mm, and the prior only slides the point along
+# the curve of pairs that crawl the target
 TRACE_TOLERANCES = (1e-8, 1e-10)
-DISPLACEMENT_TOLERANCES = (1e-3, 1e-4)
+DISPLACEMENT_TOLERANCES = (1e-2, 1e-4)
+GRID = 3  # default points per coefficient of the starting grid: 9 simulations, 4 of them in the crawling basin
+# (backward above forward) on the built-in surfaces' bounds
 MAX_ITERATIONS = 12  # least-squares residual evaluations (each adds up to 2 Jacobian simulations)
 FAILED_RESIDUAL_MM = 1e3  # residual of a simulation that blew up
 DIGITS = 5  # coefficients are simulated (and written) rounded to 5 decimals
@@ -218,7 +222,7 @@ def _search(params: Params, residuals: Callable[[dict, np.ndarray], np.ndarray],
 
 def fit_displacement(params: Params, target_mm_per_cycle: float,
                      bounds: tuple[tuple[float, float], tuple[float, float]], run_many: RunMany = run_serial,
-                     grid: int = 4, log: Log = lambda s: None) -> FitResult:
+                     grid: int = GRID, log: Log = lambda s: None) -> FitResult:
     """Coefficients whose crawl covers ``target_mm_per_cycle`` (mean over ``params.run.cycles``)."""
     prior = np.log(np.clip(coefficients(params.surface), [b[0] for b in bounds], [b[1] for b in bounds]))
 
@@ -284,7 +288,7 @@ def cycles_for(trace: Trace, period_s: float) -> int:
 
 
 def fit_trace(params: Params, measured: Trace, bounds: tuple[tuple[float, float], tuple[float, float]],
-              run_many: RunMany = run_serial, grid: int = 4, log: Log = lambda s: None) -> FitResult:
+              run_many: RunMany = run_serial, grid: int = GRID, log: Log = lambda s: None) -> FitResult:
     """Coefficients whose simulated feet follow ``measured`` (each foot's displacement from its first sample)."""
     needed = cycles_for(measured, params.run.period_s)
     if params.run.cycles < needed:
