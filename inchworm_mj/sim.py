@@ -177,7 +177,7 @@ class Simulation:
         the spring's length is within ``contact.rest_force_n`` of the force the robot came to rest at (so a slow
         drift cannot pile up unseen), and no step is taken."""
         d = self.data
-        resting = self.at_rest()
+        resting = self._resting or self.at_rest()  # after an interval at rest nothing has moved: still at rest
         if not resting and self._steps % self._roll_steps == 0:
             for foot in self._feet:
                 foot.follow_contacts(d)
