@@ -203,6 +203,8 @@ class ThermalParams:
 
 
 MAX_SMA_STEP_S = 0.05  # a longer SMA update would lag the drive's switching by more than the strokes resolve
+MAX_REST_SPEED_M_S = 1e-3  # a stroke moves at ~1e-2 m/s: a robot this fast is not at rest
+MAX_REST_FORCE_N = 1e-3  # 1 % of the spring's ~0.1 N tension
 
 
 @dataclass(frozen=True)
@@ -221,6 +223,10 @@ class ContactParams:
         if self.sma_step_s > MAX_SMA_STEP_S:
             raise ConfigError(f"contact.sma_step_s: got {self.sma_step_s!r}; allowed: up to {MAX_SMA_STEP_S} s "
                               f"(the SMA's thermal and phase changes are resolved; the default 0.05 is converged)")
+        for name, most in (("rest_speed_m_s", MAX_REST_SPEED_M_S), ("rest_force_n", MAX_REST_FORCE_N)):
+            if getattr(self, name) > most:
+                raise ConfigError(f"contact.{name}: got {getattr(self, name)!r}; allowed: 0 to {most:g} (0: take "
+                                  f"every step; a larger value would freeze a robot that moves)")
 
 
 @dataclass(frozen=True)

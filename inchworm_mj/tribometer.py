@@ -103,8 +103,8 @@ class FootBlock:
         d.xfrc_applied[self._body, 3:] += np.cross(point - d.xipos[self._body], f)
 
     def run(self, duration_s: float, force_at: Callable[[float], float], direction: tuple[float, float],
-            every: int = 0, until: Callable[[], bool] | None = None) -> list[tuple[float, float, float, bool]]:
-        """Step for ``duration_s`` (or until ``until()``) with force ``force_at(t)``.
+            every: int = 0) -> list[tuple[float, float, float, bool]]:
+        """Step for ``duration_s`` with force ``force_at(t)``.
 
         Returns samples (t, F, travel along ``direction``, foot in gross sliding) every ``every`` steps.
         """
@@ -117,8 +117,6 @@ class FootBlock:
             if every and k % every == 0:
                 rows.append((d.time - self._t0, self.force_n, float(np.dot(self.position() - self.origin, direction)),
                              self.foot.sliding))
-            if until is not None and until():
-                break
         return rows
 
 

@@ -68,6 +68,8 @@ def test_user_config_overrides(tmp_path) -> None:
     ("[nonsense]\nx = 1\n", "[nonsense]"),
     ("[run\n", "not valid TOML"),
     ("[spring]\naustenite_start_c = 90.0\n", "spring.austenite_finish_c"),
+    ("[contact]\nrest_speed_m_s = 0.1\n", "contact.rest_speed_m_s"),
+    ("[contact]\nrest_force_n = -1.0\n", "contact.rest_force_n"),
 ])
 def test_bad_config_names_the_field(tmp_path, text, field) -> None:
     cfg = tmp_path / "bad.toml"
