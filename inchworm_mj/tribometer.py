@@ -72,6 +72,9 @@ class FootBlock:
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
         self._force_at: Callable[[float], float] = lambda t: 0.0
         self._direction, self._t0, self.force_n = (1.0, 0.0), 0.0, 0.0
+        # views into fixed mjData buffers, made once (each attribute access builds a new view)
+        self._sole = self.data.site_xpos[self.foot.site]
+        self._com, self._xfrc = self.data.xipos[self._body], self.data.xfrc_applied[self._body]
         mujoco.mj_forward(self.model, self.data)
         hooks.install(self.data, self._step)
         self.run(settle_s, lambda t: 0.0, (1.0, 0.0))
@@ -89,32 +92,41 @@ class FootBlock:
 
     def position(self) -> np.ndarray:
         """Sole-centre position in the plane (m)."""
-        return self.data.site_xpos[self.foot.site, :2].copy()
+        return self._sole[:2].copy()
 
     def _step(self) -> None:
-        """Per-step hook: the sole's force (written by the foot), then this step's pull added (``force_n``)."""
+        """Per-step hook: the sole's force (written by the foot), then this step's pull added (``force_n``):
+        the force F u in the plane at ``PULL_HEIGHT_M`` above the sole centre, and its moment r x F u about the
+        block's centre of mass."""
         d = self.data
         self.foot.update(d)
         self.force_n = force = self._force_at(d.time - self._t0)
-        u = self._direction
-        f = np.array([u[0] * force, u[1] * force, 0.0])
-        point = d.site_xpos[self.foot.site] + np.array([0.0, 0.0, PULL_HEIGHT_M])
-        d.xfrc_applied[self._body, :3] += f
-        d.xfrc_applied[self._body, 3:] += np.cross(point - d.xipos[self._body], f)
+        fx, fy = self._direction[0] * force, self._direction[1] * force
+        sole, com, xfrc = self._sole, self._com, self._xfrc
+        rx, ry, rz = sole[0] - com[0], sole[1] - com[1], sole[2] + PULL_HEIGHT_M - com[2]
+        xfrc[0] += fx
+        xfrc[1] += fy
+        xfrc[3] -= rz * fy
+        xfrc[4] += rz * fx
+        xfrc[5] += rx * fy - ry * fx
 
     def run(self, duration_s: float, force_at: Callable[[float], float], direction: tuple[float, float],
             every: int = 0) -> list[tuple[float, float, float, bool]]:
         """Step for ``duration_s`` with force ``force_at(t)``.
 
-        Returns samples (t, F, travel along ``direction``, foot in gross sliding) every ``every`` steps.
+        Returns samples (t, F, travel along ``direction``, foot in gross sliding) every ``every`` steps,
+        from the first.
         """
         m, d = self.model, self.data
         self._force_at, self._direction, self._t0 = force_at, direction, d.time
         n = int(round(duration_s / m.opt.timestep))
         rows = []
-        for k in range(n):
-            mujoco.mj_step(m, d)
-            if every and k % every == 0:
+        done = 0
+        while done < n:  # in chunks between samples: steps 1, 1 + every, 1 + 2 every, ... are sampled
+            k = n - done if not every else 1 if done == 0 else min(every, n - done)
+            mujoco.mj_step(m, d, k)
+            done += k
+            if every and (done - 1) % every == 0:
                 rows.append((d.time - self._t0, self.force_n, float(np.dot(self.position() - self.origin, direction)),
                              self.foot.sliding))
         return rows
