@@ -152,3 +152,27 @@ def test_a_body_let_go_is_not_at_rest() -> None:
         mujoco.mj_forward(sim.model, sim.data)
         assert np.max(np.abs(sim.data.qvel)) == 0.0
         assert not sim.at_rest()
+
+
+def _at_a_quarter_of_the_step(overrides: dict) -> dict:
+    """Summary of the run ``overrides`` asks for, at 0.5 ms steps (the reference: a quarter of the default)."""
+    return simulate(load_params(overrides={**overrides, "contact": {"timestep_s": 0.0005}})).summary()
+
+
+REFERENCE_AGREEMENT = 0.002  # measured 0.015 % on both surfaces over one cycle (docs/architecture.md); target 1 %
+
+
+@pytest.mark.xdist_group("wood_cycle")
+def test_time_step_is_converged_on_wood(wood_cycle) -> None:
+    """The default 2 ms step crawls within 0.2 % of 0.5 ms steps on wood, one cycle of the paper's drive."""
+    fine = _at_a_quarter_of_the_step(WOOD)
+    assert wood_cycle["displacement_mm_per_cycle"] == pytest.approx(fine["displacement_mm_per_cycle"],
+                                                                    rel=REFERENCE_AGREEMENT)
+
+
+@pytest.mark.xdist_group("paper_cycle")
+def test_time_step_is_converged_on_sandpaper(paper_cycle) -> None:
+    """The same on sandpaper (the session's paper cycle)."""
+    fine = _at_a_quarter_of_the_step({"run": {"cycles": 1}})
+    assert paper_cycle.summary()["displacement_mm_per_cycle"] == pytest.approx(fine["displacement_mm_per_cycle"],
+                                                                               rel=REFERENCE_AGREEMENT)
