@@ -154,6 +154,17 @@ def test_a_body_let_go_is_not_at_rest() -> None:
         assert not sim.at_rest()
 
 
+def test_drive_time_counts_whole_steps() -> None:
+    """The drive reads time as whole steps since it started, exactly, however the steps were taken (at rest
+    or stepped, in chunks of any size): MuJoCo's ``data.time`` is a floating-point sum that lands either side
+    of a switching time depending on that (it once gave one 50 ms interval more of heating at 42 s)."""
+    with Simulation(load_params(overrides={"run": {"settle_s": 0.5}})) as sim:
+        for chunk in (1, 7, 25, 1000, 12345):
+            sim.step(chunk)
+        assert sim.rested_s > 0.0
+        assert sim.time_s == (1 + 7 + 25 + 1000 + 12345) * sim.model.opt.timestep
+
+
 def _at_a_quarter_of_the_step(overrides: dict) -> dict:
     """Summary of the run ``overrides`` asks for, at 0.5 ms steps (the reference: a quarter of the default)."""
     return simulate(load_params(overrides={**overrides, "contact": {"timestep_s": 0.0005}})).summary()
