@@ -33,6 +33,7 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow
 def test_tribometer_breakaway_is_mu_n_and_directions_differ(tmp_path: Path) -> None:
     surfaces = tmp_path / "surfaces.toml"
     surfaces.write_text(SURFACE_FILE)
@@ -113,6 +114,7 @@ def test_what_a_trace_carries() -> None:
     assert rms[2] > 20 * friction.TRACE_NOISE_MM
 
 
+@pytest.mark.slow
 def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) -> None:
     """A trace the simulator makes on the example board, sampled at 1 Hz like a camera and ruler, fitted
     through the command line. The forward coefficient is bounded to +-2.5 % as a drag test of the foot
@@ -159,6 +161,7 @@ def test_trace_fit_recovers_the_friction_of_the_example_trace(tmp_path: Path) ->
     assert fit["backward_ci95_given_forward"] < 0.25 * fit["backward_ci95"]
 
 
+@pytest.mark.slow
 def test_tune_to_a_target_displacement(tmp_path: Path) -> None:
     """The target is what an interior pair crawls on a short drive; the 3 x 3 grid's crawls spread by far
     more than the tolerance, so only a working search meets it."""
@@ -180,6 +183,7 @@ def test_tune_to_a_target_displacement(tmp_path: Path) -> None:
     assert friction.crawl(p)["displacement_mm_per_cycle"] == pytest.approx(fit["displacement_mm_per_cycle"], abs=1e-9)
 
 
+@pytest.mark.slow
 def test_sweep_on_a_local_cluster(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     assert main(["sweep-friction", "--forward", "0.5:0.8:2", "--backward", "1.2:1.5:2", *SHORT, "--workers", "2",
@@ -190,6 +194,7 @@ def test_sweep_on_a_local_cluster(tmp_path: Path) -> None:
     assert (out / "heatmap.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_sweep_on_an_existing_scheduler(tmp_path: Path) -> None:
     from distributed import LocalCluster
 

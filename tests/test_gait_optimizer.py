@@ -113,6 +113,7 @@ def _square(x: float) -> float:
     return x * x
 
 
+@pytest.mark.slow
 def test_task_runner_keeps_the_order_on_a_cluster_and_in_process() -> None:
     """The variants' searches run as tasks on a Dask cluster (all at once) or one after another in this process;
     either way the results come back in the order of the calls, and each finished task is reported once."""

@@ -22,6 +22,7 @@ def test_same_inputs_same_outputs_bit_for_bit() -> None:
     assert a.trajectory.rows == b.trajectory.rows
 
 
+@pytest.mark.slow
 def test_robot_held_hot_stays_put() -> None:
     """Heated at a constant current until the temperature settles, the feet move < 0.02 mm in 90 s (every step
     taken: resting would hold them by construction)."""

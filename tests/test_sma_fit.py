@@ -55,6 +55,7 @@ def test_paper_fit_recovers_coefficients_it_did_not_start_from() -> None:
     assert np.all(np.abs(result.values - np.array(PAPER_PRESETS["6mm_contraction"])) > 10 * result.ci95)
 
 
+@pytest.mark.slow
 def test_shipped_data_are_what_the_documented_command_makes(tmp_path) -> None:
     args = ["bench-test", "--config", str(TRUTH), "--load-g", "10,20", "--current", "2.5,3,4",
             "--noise-temp-c", "0.1", "--noise-strain-pct", "0.05", "--seed", "7", "--sample-hz", "1",
