@@ -140,7 +140,8 @@ class BristledFoot:
         self._scalars = np.array([self._dt, load_gain, law.memory_m, law.heal_s, law.damping_time_s / self._dt])
         self._load = np.array([math.nan])  # the tips' normal load (N), lagging the contact's; NaN: no step yet
         self._out = np.zeros(1)  # elements sliding at the last step
-        self._steps = 0
+        self._steps = 0  # update() calls: the contact point is re-read every _roll_steps of them
+        self._roll_steps = whole_steps(ROLL_CHECK_S, self._dt)
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, "foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, "sole")
         sensor = idx(mujoco.mjtObj.mjOBJ_SENSOR, "contact")
@@ -168,7 +169,7 @@ class BristledFoot:
 
     def update(self, d: mujoco.MjData) -> None:
         """Advance the sole law by one step and apply its force (inside a Python per-step hook)."""
-        if self._steps % whole_steps(ROLL_CHECK_S, self._dt) == 0:
+        if self._steps % self._roll_steps == 0:
             self.follow_contacts(d)
         self._steps += 1
         step_foot_row(self._row)

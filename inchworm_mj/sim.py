@@ -27,9 +27,10 @@ The SMA's thermal and phase time scales are seconds: a 50 ms update moves one cy
 at most 0.1 % from updating at every step (docs/architecture.md).
 An SMA interval at rest takes no physics step (:meth:`Simulation.at_rest`, docs/architecture.md
 "Rest"): the robot sits in equilibrium with both feet held and the spring's force unchanged
-(91 % of the paper's cycle), so only the time, the SMA state and the soles' contact ages advance. Step only through :meth:`Simulation.step`
-or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward`` from outside does not advance the
-soles (they are armed step by step, :func:`inchworm_mj.hooks.arm`).
+(91 % of the paper's cycle), so only the time, the SMA state and the soles' contact ages advance.
+Step only through :meth:`Simulation.step` or :meth:`Simulation.advance_to`: an ``mj_step`` or
+``mj_forward`` from outside does not advance the soles (they are armed step by step,
+:func:`inchworm_mj.hooks.arm`).
 """
 
 from __future__ import annotations
@@ -93,16 +94,17 @@ class Simulation:
         self._feet = [BristledFoot(m, self.data, name, params.surface.foot(name), law)
                       for name in ("rear", "front")]
         self._sma_steps = whole_steps(params.contact.sma_step_s, self._dt)
+        self._sma_interval_s = self._sma_steps * self._dt  # the SMA update interval (s)
         self._steps = 0  # physics steps since construction: SMA updates fall on multiples of _sma_steps
         # the feet's contact points are re-read at every SMA update that falls on a multiple of this
-        self._roll_steps = self._sma_steps * whole_steps(ROLL_CHECK_S, self._sma_steps * self._dt)
+        self._roll_steps = self._sma_steps * whole_steps(ROLL_CHECK_S, self._sma_interval_s)
         self._act_end = self._act_adr + self.sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
         self.data.act[self._act_adr:self._act_end] = self.sma.initial_state(INITIAL_MARTENSITE)
         self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
         self._driving = False  # heater off while settling
         self._resting = False  # this SMA interval takes no physics steps (Simulation.step)
         self.rested_s = 0.0  # simulated time spent at rest, without physics steps (s)
-        self._rest_force_at = 0.0  # actuator force (N, <= 0) the robot rests at: the law's when it last stepped
+        self._rest_force_at = 0.0  # actuator force (N, <= 0) the robot rests at: the law's when it came to rest
         self._unaged_s = 0.0  # time rested that the soles' contact ages have not yet been advanced by (s)
         self._unchecked = False  # physics steps taken since the last check()
         self._rest_speed, self._rest_force = params.contact.rest_speed_m_s, params.contact.rest_force_n
@@ -188,12 +190,12 @@ class Simulation:
         length = float(self._length[a])
         # the wire's stress over the interval is the tension at its start (length rate 0): the rate carries
         # the body's vibration (tens of Hz), which extrapolated over the interval would shake the transformation
-        state = self.sma.step(state, current, length, 0.0, self._sma_steps * self._dt)
+        state = self.sma.step(state, current, length, 0.0, self._sma_interval_s)
         act[adr:self._act_end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])
         offset, rate = slope * length - tension, -slope  # force = -tension (affine in L)
         bias = self._bias
-        if not self._resting:  # the last interval was stepped: the robot sits at the force of the law it reached
+        if resting and not self._resting:  # coming to rest: at the force of the law the last stepped interval reached
             applied, rate_applied = bias[:2].tolist()
             self._rest_force_at = min(0.0, applied + rate_applied * length)
         if resting and abs(min(0.0, offset + rate * length) - self._rest_force_at) <= self._rest_force:
@@ -212,7 +214,7 @@ class Simulation:
         one swinging through zero velocity, has accelerations of m/s^2 and is not at rest)."""
         if self._rest_speed <= 0.0 or self._feet[0].sliding or self._feet[1].sliding:
             return False
-        return still(self._qvel, self._qacc, self._sma_steps * self._dt, self._rest_speed)
+        return still(self._qvel, self._qacc, self._sma_interval_s, self._rest_speed)
 
     def step(self, nstep: int = 1) -> None:
         """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them; an interval at rest

@@ -95,14 +95,14 @@ def test_force_law_ramp_reaches_the_new_law_at_the_update_interval() -> None:
     assert hooks.float_array(row[1], (2,)).tolist() == target.tolist()
 
 
+WOOD = {"run": {"cycles": 1, "surface": "wood"}}
+
+
 @pytest.fixture(scope="module")
 def wood_cycle() -> dict:
     """Summary of one default cycle of the paper's drive on wood (the surface whose holding foot is closest
     to slipping). Its users carry ``xdist_group("wood_cycle")``, so the cycle runs once."""
     return simulate(load_params(overrides=WOOD)).summary()
-
-
-WOOD = {"run": {"cycles": 1, "surface": "wood"}}
 
 
 @pytest.mark.xdist_group("wood_cycle")

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+
 from inchworm_mj import outputs
 from inchworm_mj.params import ZERO_C_IN_K, ConfigError, Params, SpringParams
 from inchworm_mj.progress import Progress
@@ -115,7 +116,7 @@ def _confidence(jac: np.ndarray, residual: np.ndarray, transform: np.ndarray) ->
     dof = max(1, n - p)
     s2 = float(residual @ residual) / dof
     cov = transform @ np.linalg.pinv(jac.T @ jac) @ transform.T * s2
-    from scipy import stats  # imported on use (seconds to import; every command imports this module)
+    from scipy import stats  # on use: seconds to import, and every command imports this module
 
     return stats.t.ppf(0.975, dof) * np.sqrt(np.maximum(np.diag(cov), 0.0))
 
@@ -130,7 +131,7 @@ def fit_paper(data: BenchData, model: SmaModel, mask: np.ndarray) -> FitResult:
     def residual(x: np.ndarray) -> np.ndarray:
         return force_law.paper_stress(e, tc, x * scale) - sigma
 
-    from scipy import optimize  # imported on use (slow to import; every command imports this module)
+    from scipy import optimize  # on use: ~1 s to import
 
     sol = optimize.least_squares(residual, np.array(force_law.PAPER_PRESETS["6mm_contraction"]) / scale,
                                  method="lm", x_scale="jac")
@@ -198,7 +199,7 @@ def fit_spring(data: BenchData, params: Params, mask: np.ndarray,
         model = SmaModel.from_params(spring_params_from(x, s), params.thermal)
         return (spring_prediction(data, model) - data.strain_pct)[mask]
 
-    from scipy import optimize
+    from scipy import optimize  # on use: ~1 s to import
 
     sol = optimize.least_squares(residual, x0, bounds=(lower, upper), x_scale="jac", diff_step=1e-4,
                                  max_nfev=MAX_EVALUATIONS)

@@ -28,7 +28,7 @@ def steady_heat_loss_w(model: SmaModel, temp_k: float) -> float:
     def through_sleeve(temp_s: float) -> float:
         return sl.wire_conductance_w_k * (temp_k - temp_s)
 
-    from scipy.optimize import brentq  # imported on use: scipy.optimize is slow to import
+    from scipy.optimize import brentq  # on use: ~1 s to import
 
     temp_s = brentq(lambda ts: through_sleeve(ts) - thermal.loss_to_air(ts, ambient, sl.air_conductance_w_k,
                                                                        sl.surface_m2, sl.emissivity), ambient, temp_k)
