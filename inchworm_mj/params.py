@@ -436,14 +436,24 @@ class Band:
         return 0.5 * (self.low + self.high)
 
 
+EXEMPT = "exempt"  # the table of models/bands.toml that lists the inputs with no band, and why
+
+
 def load_bands(path: Path | str | None = None) -> dict[str, Band]:
     """The bands of ``models/bands.toml`` (or ``path``) by dotted key: ``sole.rate_per_decade``,
-    ``surfaces.wood.roughness_m``, ..."""
+    ``surfaces.wood.roughness_m``, ...; each end a finite number, low <= high (whether an end is physical is the
+    input's own rule, checked where the band is used). The ``[exempt]`` table is :func:`band_exemptions`'."""
     out: dict[str, Band] = {}
+
+    def end(prefix: str, table: dict[str, Any], name: str) -> float:
+        value = table.get(name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"bands.{prefix}.{name}: got {value!r}; allowed: a finite number")
+        return float(value)
 
     def walk(prefix: str, table: dict[str, Any]) -> None:
         if "low" in table or "high" in table:
-            low, high = (number(table.get(k), f"bands.{prefix}.{k}") for k in ("low", "high"))
+            low, high = end(prefix, table, "low"), end(prefix, table, "high")
             if low > high:
                 raise ConfigError(f"bands.{prefix}: low {low} above high {high}; allowed: low <= high")
             out[prefix] = Band(low, high, str(table.get("source", "")))
@@ -453,7 +463,13 @@ def load_bands(path: Path | str | None = None) -> dict[str, Band]:
                 raise ConfigError(f"bands.{prefix}.{key}: got {value!r}; allowed: a table with low, high, source")
             walk(f"{prefix}.{key}" if prefix else key, value)
 
-    walk("", read_toml(path or model_file("bands.toml")))
+    tables = read_toml(path or model_file("bands.toml"))
+    tables.pop(EXEMPT, None)
+    walk("", tables)
     return out
 
 
+def band_exemptions(path: Path | str | None = None) -> dict[str, str]:
+    """The ``[exempt]`` table of ``models/bands.toml`` (or ``path``): inputs tagged [lit] or [est] that have no band
+    (numerical settings, definitions, switches, the thermostat's settings), each with the reason."""
+    return {str(k): str(v) for k, v in read_toml(path or model_file("bands.toml")).get(EXEMPT, {}).items()}

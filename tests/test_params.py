@@ -7,8 +7,10 @@ import tomllib
 
 import pytest
 
+from inchworm_mj.assets import model_file
 from inchworm_mj.config import load_params, load_surface, surface_names
 from inchworm_mj.errors import ConfigError
+from inchworm_mj.params import band_exemptions, load_bands, read_toml
 
 
 def test_defaults_are_the_papers_experiment() -> None:
@@ -28,30 +30,65 @@ SOURCE_TAG = re.compile(r"\[(paper|lit|est|cal)\b")
 RUN_CONTROLS = {"run.cycles", "run.settle_s", "run.record_hz", "drive.noise_seed"}  # how long/what to simulate
 
 
-def test_every_numeric_default_names_its_source() -> None:
-    """Each number in params.toml carries [paper], [lit], [est] or [cal] in its comment (run controls aside),
-    each [cal] says what it was calibrated to, and each surface's source is tagged."""
+def default_comments() -> tuple[dict, dict[str, str]]:
+    """params.toml's tables, and the comment of each ``section.key`` line."""
     from inchworm_mj.assets import model_file
 
     text = model_file("params.toml").read_text()
-    numeric = {f"{section}.{key}" for section, table in tomllib.loads(text).items() for key, value in table.items()
-               if isinstance(value, (int, float, list)) and not isinstance(value, bool) and value != []}
-    section, tagged, seen = "", set(), set()
+    section, comments = "", {}
     for line in text.splitlines():
         code, _, comment = line.partition("#")
         if code.strip().startswith("["):
             section = code.strip().strip("[]")
         elif "=" in code:
-            name = f"{section}.{code.split('=')[0].strip()}"
-            seen.add(name)
-            if SOURCE_TAG.search(comment):
-                tagged.add(name)
-            if "[cal]" in comment:
-                assert "calibrated to" in comment, f"{name}: a [cal] value must say what it was calibrated to"
-    assert numeric <= seen
+            comments[f"{section}.{code.split('=')[0].strip()}"] = comment
+    return tomllib.loads(text), comments
+
+
+def is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def test_every_numeric_default_names_its_source() -> None:
+    """Each number in params.toml carries [paper], [lit], [est] or [cal] in its comment (run controls aside),
+    each [cal] says what it was calibrated to, and each surface's source is tagged."""
+    tables, comments = default_comments()
+    numeric = {f"{section}.{key}" for section, table in tables.items() for key, value in table.items()
+               if (is_number(value) or isinstance(value, list)) and value != []}
+    tagged = {name for name, comment in comments.items() if SOURCE_TAG.search(comment)}
+    for name, comment in comments.items():
+        if "[cal]" in comment:
+            assert "calibrated to" in comment, f"{name}: a [cal] value must say what it was calibrated to"
+    assert numeric <= set(comments)
     assert numeric - RUN_CONTROLS <= tagged, f"untagged: {sorted(numeric - RUN_CONTROLS - tagged)}"
     for name in surface_names():
         assert SOURCE_TAG.search(load_surface(name).source), name
+
+
+FRICTION_MIDDLES = ("sole.rate_per_decade", "sole.bristle_tip_radius_m", "sole.max_anisotropy", "sole.tip_fraction")
+
+
+def test_every_literature_value_and_estimate_has_a_band_or_a_reason() -> None:
+    """Every number tagged [lit] or [est] in params.toml, and every number of a built-in surface, has a band in
+    models/bands.toml (with a tagged source) that holds its default, or is exempted with a reason; none is both.
+    The friction inputs sit at their band's middle."""
+    tables, comments = default_comments()
+    estimates = {name for name, comment in comments.items() if re.search(r"\[(lit|est)\b", comment)
+                 and is_number(tables[name.split(".")[0]][name.split(".")[1]])}
+    surfaces = read_toml(model_file("surfaces.toml"))
+    estimates |= {f"surfaces.{s}.{k}" for s, t in surfaces.items() for k, v in t.items() if is_number(v)}
+    bands, exempt = load_bands(), band_exemptions()
+    assert not set(bands) & set(exempt)
+    assert estimates - set(bands) == set(exempt), "inputs without a band or a reason, or reasons for no such input"
+    assert set(bands) <= estimates, "bands of inputs that are no [lit]/[est] number"
+    assert all(reason.strip() for reason in exempt.values())
+    for key, band in bands.items():
+        head, *rest = key.split(".")
+        value = surfaces[rest[0]][rest[1]] if head == "surfaces" else tables[head][rest[0]]
+        assert band.low <= value <= band.high, f"{key}: {value} outside {band.low}-{band.high}"
+        assert re.search(r"\[(lit|est)\b", band.source), f"{key}: the band's source is not tagged"
+        if key in FRICTION_MIDDLES or head == "surfaces":
+            assert value == pytest.approx(band.middle), key
 
 
 def test_user_config_overrides(tmp_path) -> None:
