@@ -65,6 +65,17 @@ def write_csv(path: Path | str, header: Sequence[str], rows: Iterable[Sequence[A
     atomic_write_bytes(path, buf.getvalue().encode())
 
 
+def append_csv_row(path: Path | str, row: Sequence[Any]) -> None:
+    """Append one row to a CSV log and flush it to disk, floats at full precision (they read back exactly), so a
+    run that is stopped keeps every row it finished (a half-written last line has no newline: a reader drops it)."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([repr(float(v)) if isinstance(v, float) else v for v in row])
+    with open(path, "a", encoding="utf-8") as fh:
+        fh.write(buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def write_json(path: Path | str, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
 

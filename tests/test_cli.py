@@ -153,6 +153,7 @@ def _help_line(command: str) -> str:
     ["simulate", "--surface", "wood", *SHORT],
     ["export-model"],
     ["fit-sma", "inchworm_mj/data/bench_synthetic_spring.csv", "--quiet"],
+    ["uncertainty", "--inputs", "sole.rate_per_decade", "--samples", "4", "--surfaces", "wood", *SHORT, "--workers", "1"],
 ])
 def test_a_command_writes_the_files_its_help_and_printout_name(tmp_path, capsys, argv) -> None:
     """The files under --out are exactly those the command's help names after 'writes', and those its printout

@@ -11,6 +11,7 @@ from inchworm_mj.assets import model_file
 from inchworm_mj.config import load_params, load_surface, surface_names
 from inchworm_mj.errors import ConfigError
 from inchworm_mj.params import band_exemptions, load_bands, read_toml
+from inchworm_mj.uncertainty.inputs import check_band
 
 
 def test_defaults_are_the_papers_experiment() -> None:
@@ -89,6 +90,13 @@ def test_every_literature_value_and_estimate_has_a_band_or_a_reason() -> None:
         assert re.search(r"\[(lit|est)\b", band.source), f"{key}: the band's source is not tagged"
         if key in FRICTION_MIDDLES or head == "surfaces":
             assert value == pytest.approx(band.middle), key
+
+
+def test_both_ends_of_every_band_pass_the_inputs_own_rules() -> None:
+    """Each band's ends are values the parameters accept (a run sampling them is refused nothing)."""
+    base, surfaces = load_params(), read_toml(model_file("surfaces.toml"))
+    for key, band in load_bands().items():
+        check_band(key, band, base, surfaces, key.split(".")[1] if key.startswith("surfaces.") else "sandpaper")
 
 
 def test_user_config_overrides(tmp_path) -> None:

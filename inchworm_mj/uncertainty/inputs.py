@@ -1,0 +1,125 @@
+"""The inputs of an uncertainty run: which banded inputs (``models/bands.toml``) it samples and which it holds, and
+why; each band's ends checked against the input's own rules; a sample's values applied to a run's parameters.
+
+An input is named by its band's key: ``section.key`` of ``models/params.toml`` (its TOML name, so ``_c`` keys are
+in degrees C) or ``surfaces.NAME.key`` of the surface file. A run holds an input (keeps its value) that ``--config``
+sets, that ``--inputs`` leaves out, or that the run does not read (:func:`unread`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+from inchworm_mj.config import surface_from_table
+from inchworm_mj.errors import ConfigError
+from inchworm_mj.params import SECTIONS, Band, Params, section_kwargs
+
+SURFACES = "surfaces"
+
+
+@dataclass(frozen=True)
+class Input:
+    """A sampled input: its key, its band (the key's unit) and whether it is a whole number (sampled values are
+    rounded)."""
+
+    key: str
+    low: float
+    high: float
+    whole: bool
+    source: str
+
+    def value(self, x: float) -> float | int:
+        """The input's value at ``x`` (a point of its band): rounded for a whole-number input."""
+        return int(round(x)) if self.whole else float(x)
+
+
+def whole_number(key: str) -> bool:
+    """Whether ``key`` names a whole-number parameter (``body.block_count``, ``sole.bristles``)."""
+    section, _, name = key.partition(".")
+    if section not in SECTIONS:
+        return False
+    types = {f.name: f.type for f in dataclasses.fields(SECTIONS[section])}
+    return types.get(name[:-2] + "_k" if name.endswith("_c") else name) in (int, "int")
+
+
+def with_values(base: Params, tables: Mapping[str, dict], surface: str, values: Mapping[str, Any]) -> Params:
+    """``base`` on ``surface`` (its table in ``tables``) with the inputs ``values`` set; the surface's coefficients
+    follow the new sole and surface properties. ConfigError (the parameters' own rules) for a value they refuse."""
+    sections: dict[str, dict[str, Any]] = {}
+    table = dict(tables[surface])
+    for key, value in values.items():
+        section, _, name = key.partition(".")
+        if section == SURFACES:
+            owner, _, field = name.partition(".")
+            if owner == surface:
+                table[field] = value
+        elif section in SECTIONS:
+            sections.setdefault(section, {})[name] = value
+        else:
+            raise ConfigError(f"bands.{key}: unknown section {section!r}; allowed: {', '.join([*SECTIONS, SURFACES])}")
+    changed = {s: dataclasses.replace(getattr(base, s), **section_kwargs(SECTIONS[s], s, kv))
+               for s, kv in sections.items()}
+    params = dataclasses.replace(base, **changed)
+    return params.replace_run(surface=surface_from_table(surface, table, params.sole))
+
+
+def check_band(key: str, band: Band, base: Params, tables: Mapping[str, dict], surface: str) -> None:
+    """ConfigError, one line naming the input, when an end of its band breaks the input's own rule (a negative
+    modulus, a friction coefficient below zero, ...), or when the band has no width."""
+    if not band.low < band.high:
+        raise ConfigError(f"bands.{key}: low {band.low:g} equals high; allowed: low < high (to hold an input at a "
+                          f"value, set it in --config)")
+    whole = whole_number(key)
+    for end in ("low", "high"):
+        value = getattr(band, end)
+        try:
+            with_values(base, tables, surface, {key: int(round(value)) if whole else value})
+        except ConfigError as exc:
+            raise ConfigError(f"bands.{key}: {end} {value:g} is outside the input's limits ({exc})") from None
+
+
+def unread(key: str, params: Params, tables: Mapping[str, dict], surfaces: Sequence[str]) -> str | None:
+    """Why a run of ``params`` on ``surfaces`` does not read input ``key``; None when it does."""
+    section, _, name = key.partition(".")
+    if section == SURFACES:
+        owner, _, field = name.partition(".")
+        if owner not in surfaces:
+            return f"surface {owner} is not in this run"
+        if field not in tables[owner]:
+            return f"not a key of surface {owner}"
+        if field.startswith("flat_") and field[len("flat_"):] in tables[owner]:
+            return f"surface {owner} gives its {field[len('flat_'):]} triple"
+        name = field
+    if name in ("dwell_heal_s", "slip_memory_m", "flat_static") and params.sole.dwell_peak == 0:
+        return "read only with sole.dwell_peak > 0"
+    if section == "drive" and params.drive.mode != "thermostat":
+        return "read only by the thermostat drive"
+    if section == "thermal" and name.startswith("silicone_") and params.thermal.assembly != "embedded":
+        return "read only with the embedded assembly"
+    return None
+
+
+def choose(bands: Mapping[str, Band], base: Params, tables: Mapping[str, dict], surfaces: Sequence[str],
+           set_by_config: Sequence[str] = (), prefixes: Sequence[str] | None = None
+           ) -> tuple[list[Input], dict[str, str]]:
+    """The inputs a run samples (each band checked: :func:`check_band`), and those it holds with the reason:
+    set by ``--config``, left out by ``--inputs`` (``prefixes``: a band is sampled when its key starts with one),
+    or not read by the run."""
+    for prefix in prefixes or ():
+        if not any(key.startswith(prefix) for key in bands):
+            raise ConfigError(f"--inputs: {prefix!r} starts no band's key; allowed: prefixes of "
+                              f"{', '.join(sorted(bands))}")
+    sampled, held = [], {}
+    for key, band in bands.items():
+        why = ("set by --config" if key in set_by_config else
+               "left out by --inputs" if prefixes and not any(key.startswith(p) for p in prefixes) else
+               unread(key, base, tables, surfaces))
+        if why:
+            held[key] = why
+            continue
+        surface = key.split(".")[1] if key.startswith(SURFACES + ".") else surfaces[0]
+        check_band(key, band, base, tables, surface)
+        sampled.append(Input(key, band.low, band.high, whole_number(key), band.source))
+    return sampled, held

@@ -1,0 +1,216 @@
+"""inchworm-mj uncertainty: the analysis against closed-form indices, an unread input's zero index in a real run,
+resuming a stopped run, the step of stiff samples, and bands outside an input's limits refused in one line."""
+
+from __future__ import annotations
+
+import csv
+import math
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inchworm_mj.assets import model_file
+from inchworm_mj.cli import main
+from inchworm_mj.config import load_params
+from inchworm_mj.errors import ConfigError
+from inchworm_mj.parallel import task_runner
+from inchworm_mj.params import Band, load_bands, read_toml
+from inchworm_mj.uncertainty import analysis, study
+from inchworm_mj.uncertainty.inputs import Input, check_band, choose, unread
+
+# a short drive that still crawls as the paper's does (the 240 s period rests for most of its cooling): one cycle
+# of 100 s, 25 s at 4 A (wood 0.69, sandpaper 8.3 mm)
+DRIVE = ["--period", "100", "--cycles", "1", "--quiet", "--workers", "1"]
+RESULTS = ("crawl_intervals.csv", "ordering.csv", "sensitivity.csv")
+
+
+# -- the analysis on functions whose indices are known in closed form ----------------------------------------
+BOUNDS = [(0.0, 1.0), (2.0, 6.0), (-1.0, 1.0)]  # widths 1, 4, 2
+SLOPES = np.array([3.0, -0.5, 0.25])  # a linear model y = SLOPES . x: effects across the bands 3, -2, 0.5
+
+
+def test_morris_on_a_linear_model_gives_each_slope_times_its_band() -> None:
+    """Every elementary effect of y = a . x is a_i (high_i - low_i), exactly: mu* = |a_i| w_i, sigma = 0."""
+    d = analysis.design("morris", BOUNDS, 40, seed=3)
+    r = analysis.indices(d, BOUNDS, d.x @ SLOPES)
+    widths = np.array([h - lo for lo, h in BOUNDS])
+    assert r["mu_star"] == pytest.approx(np.abs(SLOPES) * widths)
+    assert r["mu"] == pytest.approx(SLOPES * widths)
+    assert r["sigma"] == pytest.approx(np.zeros(3), abs=1e-9)
+
+
+def test_sobol_on_a_linear_model_gives_the_variance_shares() -> None:
+    """For uniform inputs, S1_i = ST_i = a_i^2 w_i^2 / sum a_j^2 w_j^2 (variance w^2 / 12 each): 9/13.25, 4/13.25,
+    0.25/13.25."""
+    d = analysis.design("sobol", BOUNDS, 5 * 1024, seed=0)
+    r = analysis.indices(d, BOUNDS, d.x @ SLOPES)
+    share = (SLOPES * [h - lo for lo, h in BOUNDS]) ** 2
+    share /= share.sum()
+    assert r["S1"] == pytest.approx(share, abs=0.03)
+    assert r["ST"] == pytest.approx(share, abs=0.03)
+
+
+def ishigami(x: np.ndarray, a: float = 7.0, b: float = 0.1) -> np.ndarray:
+    return np.sin(x[:, 0]) + a * np.sin(x[:, 1]) ** 2 + b * x[:, 2] ** 4 * np.sin(x[:, 0])
+
+
+def test_sobol_on_the_ishigami_function_recovers_its_closed_form_indices() -> None:
+    """Ishigami and Homma (1990) on [-pi, pi]^3: V1 = b pi^4 / 5 + b^2 pi^8 / 50 + 1/2, V2 = a^2 / 8,
+    V13 = 8 b^2 pi^8 / 225, V3 = 0; x1 leads the total indices, x3 acts only with x1."""
+    a, b = 7.0, 0.1
+    v1, v2, v13 = b * math.pi**4 / 5 + b**2 * math.pi**8 / 50 + 0.5, a**2 / 8, 8 * b**2 * math.pi**8 / 225
+    v = v1 + v2 + v13
+    bounds = [(-math.pi, math.pi)] * 3
+    d = analysis.design("sobol", bounds, 5 * 4096, seed=0)
+    r = analysis.indices(d, bounds, ishigami(d.x))
+    assert r["S1"] == pytest.approx([v1 / v, v2 / v, 0.0], abs=0.04)
+    assert r["ST"] == pytest.approx([(v1 + v13) / v, v2 / v, v13 / v], abs=0.04)
+    assert list(np.argsort(-r["ST"])) == [0, 1, 2]
+
+
+def test_a_failed_row_leaves_its_trajectory_out() -> None:
+    d = analysis.design("morris", BOUNDS, 40, seed=3)
+    y = d.x @ SLOPES
+    y[5] = math.nan  # in the second trajectory (rows 4-7)
+    r = analysis.indices(d, BOUNDS, y)
+    assert r["mu_star"] == pytest.approx(np.abs(SLOPES) * [1, 4, 2])
+
+
+def test_the_design_takes_what_fits_and_refuses_too_few_samples() -> None:
+    assert len(analysis.design("morris", BOUNDS, 39, seed=0).x) == 36  # 9 trajectories of 4
+    assert analysis.design("sobol", BOUNDS, 5 * 7, seed=0).groups == 4  # base points in powers of 2
+    with pytest.raises(ConfigError, match=r"^--samples: got 7; allowed: at least 8 for morris on 3 inputs"):
+        analysis.design("morris", BOUNDS, 7, seed=0)
+
+
+def test_orders_count_each_permutation_largest_first() -> None:
+    counts = dict(analysis.orders({"a": np.array([1.0, 3.0, 2.0, math.nan]), "b": np.array([2.0, 1.0, 3.0, 1.0]),
+                                   "c": np.array([0.0, 2.0, 1.0, 0.0])}))
+    assert counts[("b", "a", "c")] == 2 and counts[("a", "c", "b")] == 1 and sum(counts.values()) == 3
+
+
+# -- real runs -------------------------------------------------------------------------------------
+@contextmanager
+def in_process(done):
+    with task_runner(None, 1, done) as run:
+        yield run
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_params(overrides={"run": {"surface": "wood", "cycles": 1, "period_s": 100.0}})
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return read_toml(model_file("surfaces.toml"))
+
+
+@pytest.mark.slow
+def test_inputs_the_crawl_does_not_read_get_a_zero_index_in_a_real_run(tmp_path, base, tables) -> None:
+    """Sampled all the same, the inputs that the square drive on the external spring does not read (a thermostat
+    sensor, the embedded sleeve, the dwell law, the temperature limit) get mu* = 0; the rate coefficient does not.
+    The first three are those the run holds by itself (inputs.unread)."""
+    bands = load_bands()
+    keys = ["sole.rate_per_decade", "thermal.silicone_conductivity_w_mk", "drive.sensor_tau_s", "sole.dwell_heal_s"]
+    inputs = tuple(Input(k, bands[k].low, bands[k].high, False, "") for k in keys)
+    inputs += (Input("spring.max_temp_c", 140.0, 160.0, False, ""),)
+    assert [unread(k, base, tables, ["wood"]) is not None for k in keys] == [False, True, True, True]
+    bounds = [(i.low, i.high) for i in inputs]
+    plan = study.Plan(base, tables, ("wood",), inputs, {}, analysis.design("morris", bounds, 12, seed=0), 12)
+    rows, simulated = study.run(plan, tmp_path, in_process)
+    assert simulated == 12
+    f = study.findings(plan, rows)
+    mu = {r["input"]: r["mu_star"] for r in f.sensitivity if r["output"] == "mm_per_cycle"}
+    assert mu["sole.rate_per_decade"] > 0.1  # mm/cycle across its band
+    assert [mu[k] for k in keys[1:] + ["spring.max_temp_c"]] == [0.0] * 4
+
+
+def _results(out: Path) -> dict[str, str]:
+    return {name: (out / name).read_text() for name in RESULTS}
+
+
+def _crawls(out: Path) -> dict[str, tuple]:
+    """samples.csv by sample, its times left out."""
+    return {r["sample"]: tuple(v for k, v in r.items() if k not in ("wall_s", "cpu_s"))
+            for r in csv.DictReader(open(out / "samples.csv"))}
+
+
+def test_a_stopped_run_resumes_to_the_result_of_an_uninterrupted_one(tmp_path, capsys) -> None:
+    argv = ["uncertainty", "--inputs", "sole.rate_per_decade,surfaces.wood.roughness_m", "--samples", "6",
+            "--surfaces", "wood", *DRIVE]
+    whole, resumed = tmp_path / "whole", tmp_path / "resumed"
+    assert main([*argv, "--out", str(whole)]) == 0
+    assert "6 simulated" in capsys.readouterr().out
+    assert main([*argv, "--out", str(resumed)]) == 0
+    capsys.readouterr()
+    lines = (resumed / "samples.csv").read_text().splitlines(keepends=True)
+    kept = "".join(lines[:3]) + lines[3][:20]  # the header, two samples and half of a third: stopped while writing
+    (resumed / "samples.csv").write_text(kept)
+    for name in RESULTS:
+        (resumed / name).unlink()
+    assert main([*argv, "--out", str(resumed)]) == 0
+    assert "4 simulated in" in capsys.readouterr().out  # the two finished samples are not run again
+    assert _results(resumed) == _results(whole)
+    assert _crawls(resumed) == _crawls(whole)
+
+
+def test_a_log_of_another_run_is_refused(tmp_path, capsys) -> None:
+    argv = ["uncertainty", "--inputs", "sole.rate_per_decade", "--samples", "4", "--surfaces", "wood", *DRIVE,
+            "--out", str(tmp_path)]
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert main([*argv, "--seed", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--out:" in err and "seed" in err
+
+
+def test_stiff_soles_take_a_shorter_step(base) -> None:
+    """The default soles run at the 2 ms step; soles 2.8 times as stiff (100 bristles, which contact.check_step
+    admits at 2 ms, where the robot's crawl runs away) at 1 ms."""
+    assert study.timestep_for(base) == 0.002
+    stiff = load_params(overrides={"run": {"surface": "sandpaper"}, "sole": {"bristles": 100}})
+    assert study.timestep_for(stiff) == 0.001
+
+
+@pytest.mark.slow
+def test_the_step_of_stiff_soles_is_converged() -> None:
+    """The sandpaper crawl of the 2.8 times stiffer soles at the step timestep_for picks is within 0.1 % of the
+    crawl at half that step."""
+    stiff = load_params(overrides={"run": {"surface": "sandpaper", "cycles": 1, "period_s": 100.0},
+                                   "sole": {"bristles": 100}})
+    crawl, step = study.crawl(stiff)
+    half = study.crawl(load_params(overrides={"run": {"surface": "sandpaper", "cycles": 1, "period_s": 100.0},
+                                              "sole": {"bristles": 100}, "contact": {"timestep_s": step / 2}}))[0]
+    assert crawl["displacement_mm_per_cycle"] == pytest.approx(half["displacement_mm_per_cycle"], rel=1e-3)
+
+
+# -- bands -----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("band, field", [
+    ("[body.young_pa]\nlow = -1.0e5\nhigh = 2.0e5\n", "bands.body.young_pa: low -100000 is outside"),
+    ("[surfaces.wood.flat_kinetic]\nlow = -0.1\nhigh = 0.8\n", "bands.surfaces.wood.flat_kinetic: low -0.1 is outside"),
+    ("[sole.tip_fraction]\nlow = 0.5\nhigh = 1.2\n", "bands.sole.tip_fraction: high 1.2 is outside"),
+    ("[thermal.emissivity]\nlow = 0.3\nhigh = 0.3\n", "bands.thermal.emissivity: low 0.3 equals high"),
+])
+def test_bands_outside_an_inputs_limits_are_refused_in_one_line(tmp_path, capsys, band, field) -> None:
+    path = tmp_path / "bands.toml"
+    path.write_text(band + 'source = "a test"\n')
+    assert main(["uncertainty", "--bands", str(path), *DRIVE, "--out", str(tmp_path / "never")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and field in err
+    assert not (tmp_path / "never").exists()
+
+
+def test_an_input_set_by_the_config_is_held(base, tables) -> None:
+    sampled, held = choose(load_bands(), base, tables, ["wood", "paper", "sandpaper"], ["sole.rate_per_decade"])
+    assert held["sole.rate_per_decade"] == "set by --config"
+    assert "sole.rate_per_decade" not in {i.key for i in sampled}
+    assert {i.key for i in sampled if i.whole} == {"body.block_count", "sole.bristles"}
+
+
+def test_a_band_is_checked_for_the_surface_it_names(base, tables) -> None:
+    check_band("surfaces.sandpaper.roughness_m", Band(60e-6, 100e-6, ""), base, tables, "sandpaper")
+    with pytest.raises(ConfigError, match=r"^bands\.surfaces\.sandpaper\.roughness_m: low -1e-05 is outside"):
+        check_band("surfaces.sandpaper.roughness_m", Band(-1e-5, 1e-4, ""), base, tables, "sandpaper")
