@@ -10,8 +10,9 @@ Each table in the docs names the section of this script that remakes it:
     python docs/scripts/remake.py control       # docs/control.md: tune-pid and the responses
     python docs/scripts/remake.py gait          # docs/control.md: optimize-gait and the thermostat at 4 A
     python docs/scripts/remake.py models        # docs/validation.md: the two-point model against MuJoCo
+    python docs/scripts/remake.py uncertainty   # docs/uncertainty.md: the default uncertainty run (~7 minutes)
 
-``all`` runs them in turn (about 15 minutes on 2 cores). Results are deterministic; wall times are not.
+``all`` runs them in turn (about 25 minutes on 2 cores). Results are deterministic; wall times are not.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 import tempfile
+import time
 from importlib import resources
 from pathlib import Path
 from typing import Callable
@@ -227,9 +230,49 @@ def models(tmp: Path) -> None:
     print(json.dumps(json.loads((tmp / "m" / "summary.json").read_text()), indent=1))
 
 
+def _uncertainty_run(out: Path, *argv: str) -> None:
+    load = os.getloadavg()
+    start = time.perf_counter()
+    run("uncertainty", "--workers", "2", *argv, "--out", str(out))
+    wall = time.perf_counter() - start
+    design = json.loads((out / "design.json").read_text())
+    steps = [float(r[f"{s}_timestep_s"]) for r in rows(out / "samples.csv") for s in SURFACES]
+    print(f"{design['rows']} samples ({design['method']}, {len(design['inputs'])} inputs) x 3 surfaces in "
+          f"{wall:.0f} s on 2 workers (load average {load[0]:.1f} at the start, {os.getloadavg()[0]:.1f} at the end); "
+          f"steps: " + ", ".join(f"{dt * 1e3:g} ms {steps.count(dt) / len(steps):.0%}" for dt in sorted(set(steps),
+                                                                                                   reverse=True)))
+    print()
+    print(table(["order", "probability", "samples"], [[r["order"], f"{float(r['probability']):.0%}", r["samples"]]
+                                                      for r in rows(out / "ordering.csv")]))
+    print()
+
+
+def uncertainty(tmp: Path) -> None:
+    _uncertainty_run(tmp / "u")
+
+    def cell(r: dict, output: str) -> str:
+        return " ".join(f"{float(r[f'{output}_{q}']):.2f}" for q in ("q05", "q50", "q95")) + \
+            f" (mean {float(r[f'{output}_mean']):.2f})"
+
+    print(table(["surface", "mm/cycle: 5 %, 50 %, 95 %", "back-slip mm/stroke: 5 %, 50 %, 95 %"],
+                [[r["surface"], cell(r, "mm_per_cycle"), cell(r, "backslip_mm_per_stroke")]
+                 for r in rows(tmp / "u" / "crawl_intervals.csv")]))
+    sens = [r for r in rows(tmp / "u" / "sensitivity.csv") if r["output"] == "mm_per_cycle"]
+    panels = list(dict.fromkeys(r["surface"] for r in sens))
+    top = {p: sorted((r for r in sens if r["surface"] == p), key=lambda r: int(r["rank"]))[:6] for p in panels}
+    print("\nMorris mu* (mm/cycle across the band; sigma) of the crawl and of the differences that decide the order:\n")
+    print(table(["rank", *panels], [[i + 1, *(f"`{top[p][i]['input']}` {float(top[p][i]['mu_star']):.2f} "
+                                              f"({float(top[p][i]['sigma']):.2f})" for p in panels)]
+                                    for i in range(6)]))
+    print("\nThe surfaces' roughness and flat-silicone friction held (as if measured, at the band middles):\n")
+    held = tmp / "surfaces.toml"
+    held.write_text((resources.files("inchworm_mj.models") / "surfaces.toml").read_text())
+    _uncertainty_run(tmp / "held", "--surface-file", str(held))
+
+
 SECTIONS: dict[str, Callable[[Path], None]] = {
     "surfaces": surfaces, "convergence": convergence, "sensitivity": sensitivity, "tribometer": tribometer,
-    "trace": trace, "control": control, "gait": gait, "models": models,
+    "trace": trace, "control": control, "gait": gait, "models": models, "uncertainty": uncertainty,
 }
 
 
