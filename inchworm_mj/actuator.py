@@ -67,14 +67,17 @@ class SpringActuator:
         return self._act[self._adr:self._end].tolist()
 
     # -- the SMA update ------------------------------------------------------------------
-    def update(self, current_a: float, interval_s: float) -> tuple[float, float, float]:
-        """Hold ``current_a`` and advance the SMA state over ``interval_s``; the new force law (offset N, rate N/m:
-        force = offset + rate L, <= 0) and the actuator length L (m) it is to be evaluated at. The wire's stress over
-        the interval is the tension at its start (length rate 0): the rate carries the body's vibration (tens of
-        Hz), which extrapolated over the interval would shake the transformation."""
-        self._ctrl[self.index] = current_a
+    def update(self, segments: list[tuple[float, float]]) -> tuple[float, float, float]:
+        """Advance the SMA state over an interval of ``segments`` (current A, duration s) in turn (a drive that
+        switches inside the interval gives one per part); the new force law (offset N, rate N/m: force = offset +
+        rate L, <= 0) and the actuator length L (m) it is to be evaluated at. ``ctrl`` holds the first segment's
+        current. The wire's stress over the interval is the tension at its start (length rate 0): the rate carries
+        the body's vibration (tens of Hz), which extrapolated over the interval would shake the transformation."""
+        self._ctrl[self.index] = segments[0][0]
         length = float(self._length[self.index])
-        state = self.sma.step(self.state(), current_a, length, 0.0, interval_s)
+        state = self.state()
+        for current_a, duration_s in segments:
+            state = self.sma.step(state, current_a, length, 0.0, duration_s)
         self._act[self._adr:self._end] = state
         tension, slope = self.sma.tension_line(length, state[0], state[1])
         return slope * length - tension, -slope, length  # force = -tension (affine in L)

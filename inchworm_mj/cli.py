@@ -5,19 +5,25 @@ calls, and turns the project's errors into one line and an exit status.
 
 Shared options and their parsers: :mod:`inchworm_mj.options`. Bad input ends with one line naming the field and
 what is allowed, exit status 2; an incomplete installation (a shipped model file missing) with one line saying
-so, exit status 1; a simulation that became non-physical, exit status 3.
+so, exit status 1; a simulation that became non-physical, exit status 3; Ctrl-C 130, SIGTERM 143; anything else
+one line naming the command and the error, exit status 1. A command's files appear together or not at all
+(:func:`inchworm_mj.outputs.staged`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
+import signal
 import sys
+import traceback
 from typing import Sequence
 
+from inchworm_mj import outputs
 from inchworm_mj.assets import InstallationError
 from inchworm_mj.errors import ConfigError, SimulationError, UsageError
-from inchworm_mj.options import Parser
+from inchworm_mj.options import Parser, close_progress_bars
 
 # every subcommand and the module that registers it (``register(subparsers)``), in the order of the help
 COMMANDS = {
@@ -36,6 +42,8 @@ COMMANDS = {
 def build_parser(command: str | None = None) -> Parser:
     """The parser of ``command`` alone (its module imported on use), or of every command."""
     parser = Parser(prog="inchworm-mj", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="on an error, show the traceback too (anywhere in "
+                                                              "the command line)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser, metavar="COMMAND")
     modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
     for name in modules:
@@ -43,29 +51,61 @@ def build_parser(command: str | None = None) -> Parser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, taken like Ctrl-C: the same clean-up (no temporary files left), exit status 143."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` (default: the process's), run the command, and return its exit status; every error becomes
+    one line on stderr (``--debug`` anywhere: the traceback too)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
+    command = argv[0] if argv else "inchworm-mj"
     try:
         args = build_parser(argv[0] if argv else None).parse_args(argv)
-        return int(args.func(args) or 0)
+        files = getattr(args, "out_files", None)
+        with outputs.staged(args.out, files) if files else contextlib.nullcontext():
+            return int(args.func(args) or 0)
     except (UsageError, ConfigError) as exc:
-        print(f"inchworm-mj: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(f"error: {exc}", 2, debug)
     except InstallationError as exc:
-        print(f"inchworm-mj: {exc}", file=sys.stderr)
-        return 1
+        return _fail(str(exc), 1, debug)
     except SimulationError as exc:
-        print(f"inchworm-mj: simulation error: {exc}", file=sys.stderr)
-        return 3
+        return _fail(f"simulation error: {exc}", 3, debug)
+    except Terminated:
+        return _fail("terminated", 143, debug)
     except KeyboardInterrupt:
-        print("\ninchworm-mj: interrupted", file=sys.stderr)
-        return 130
+        return _fail("interrupted", 130, debug)
+    except OSError as exc:  # a file that could not be written or read after the checks (a full disk, ...)
+        where = f" {exc.filename!r}" if exc.filename else ""
+        return _fail(f"{command}: cannot use{where} ({exc.strerror or exc})", 1, debug)
+    except Exception as exc:  # noqa: BLE001 - the last guard: one line, never a bare traceback
+        return _fail(f"{command}: internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+                     f"traceback, and please report it)", 1, debug)
+
+
+def _fail(message: str, status: int, debug: bool) -> int:
+    """Print the one line of an error (after ending any progress bar's line, and the terminal's ^C) and return
+    ``status``."""
+    close_progress_bars()
+    if debug:
+        traceback.print_exc()
+    fresh_line = "\n" if status in (130, 143) and sys.stderr.isatty() else ""
+    print(f"{fresh_line}inchworm-mj: {message}", file=sys.stderr)
+    return status
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
 
 
 def run() -> None:
-    """The console script: :func:`main`, then the process ends at once. The interpreter's own teardown of numba's
-    and matplotlib's objects would take 0.4 s more (benchmarks/bench_startup.py); by the time ``main`` returns
-    every file is closed and renamed into place and every worker stopped, so nothing is lost by skipping it."""
+    """The console script: :func:`main` (SIGTERM taken like Ctrl-C), then the process ends at once. The
+    interpreter's own teardown of numba's and matplotlib's objects would take 0.4 s more
+    (benchmarks/bench_startup.py); by the time ``main`` returns every file is closed and renamed into place and
+    every worker stopped, so nothing is lost by skipping it."""
+    signal.signal(signal.SIGTERM, _terminate)
     code = main()
     for stream in (sys.stdout, sys.stderr):
         try:

@@ -48,6 +48,14 @@ class SquareWave:
         phase = t_s - math.floor(t_s / self.period_s) * self.period_s
         return self.current_a if phase < self.on_time_s else 0.0
 
+    def next_edge(self, t_s: float) -> float:
+        """The first switching time (s) after ``t_s``: the simulation splits an SMA interval there."""
+        if t_s < 0.0:
+            return 0.0
+        start = math.floor(t_s / self.period_s) * self.period_s
+        on_end = start + self.on_time_s
+        return on_end if t_s < on_end and self.duty < 1.0 else start + self.period_s
+
     def switch_times(self, t_end_s: float) -> list[tuple[float, float]]:
         """(time, new current) at each on/off edge in [0, t_end_s)."""
         edges = []

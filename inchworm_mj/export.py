@@ -57,6 +57,6 @@ def run_export(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "export-model", "the robot and surface as a standalone MJCF for MuJoCo (the SMA heater and "
-                    "the sole hook stay in Python)", [model_options(), sma_options(), output_options("out/model")],
+                    "the sole hook stay in Python)", [model_options(), sma_options(omit=("--kinetics",)), output_options("out/model", quiet=False)],
                     EXPORT_FILES)
     p.set_defaults(func=run_export)

@@ -37,7 +37,7 @@ except ImportError:  # pragma: no cover - numba is a dependency
     numba = None
 
 MAGIC = 0x696E6368776F726D  # "inchworm": the first word of an MjData whose userdata holds native rows
-MAGIC_WORD, ARMED_WORD, ROWS_WORD, HEADER_WORDS = 0, 1, 2, 3  # the words before the rows
+MAGIC_WORD, ARMED_WORD, ROWS_WORD, FAILED_WORD, HEADER_WORDS = 0, 1, 2, 3, 4  # the words before the rows
 ROW_WORDS = 32  # int64 words per row: its kind, then its payload
 MAX_ROWS = 4  # rows of one MjData (the robot uses 3: its feet and its force-law ramp)
 USERDATA_WORDS = HEADER_WORDS + MAX_ROWS * ROW_WORDS  # the model's nuserdata that native rows need
@@ -176,6 +176,12 @@ def install_rows(data: mujoco.MjData, rows: list[list[int]], keep: object) -> No
 def arm(data: mujoco.MjData, steps: int) -> None:
     """Let ``data``'s native rows run for the next ``steps`` calls of the callback."""
     _WORDS[data._address][0][ARMED_WORD] = steps
+
+
+def failed_row(data: mujoco.MjData) -> int:
+    """0, or 1 + the index of the first of ``data``'s rows that raised (a division by zero, ...): native code cannot
+    raise into MuJoCo, so it notes the failure in the words, disarms them, and the caller raises."""
+    return int(_WORDS[data._address][0][FAILED_WORD])
 
 
 def remove(data: mujoco.MjData) -> None:

@@ -49,14 +49,21 @@ def scipy_hidden_from_numba() -> Iterator[None]:
 
 @_native(cache=True)
 def step_words(words: np.ndarray) -> None:
-    """One step of every row of an MjData's words (:mod:`inchworm_mj.hooks` layout)."""
+    """One step of every row of an MjData's words (:mod:`inchworm_mj.hooks` layout); a row that raises is noted in
+    the words' failure word, and the words are disarmed."""
     for i in range(words[hooks.ROWS_WORD]):
         start = hooks.HEADER_WORDS + i * hooks.ROW_WORDS
         row = words[start:start + hooks.ROW_WORDS]
-        if row[0] == FOOT_ROW:
-            step_foot_row(row[1:])
-        else:
-            ramp_row(row[1:])
+        try:
+            if row[0] == FOOT_ROW:
+                step_foot_row(row[1:])
+            else:
+                ramp_row(row[1:])
+        except Exception:  # noted for the caller (it cannot reach Python from here), and nothing more runs
+            if words[hooks.FAILED_WORD] == 0:
+                words[hooks.FAILED_WORD] = i + 1
+            words[hooks.ARMED_WORD] = 0
+            return
 
 
 def _control(m, d):  # pragma: no cover - runs as native code

@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from inchworm_mj import bounds
 from inchworm_mj.errors import ConfigError, UsageError
 from inchworm_mj.params import ASSEMBLIES, DRIVE_MODES, FORCE_LAWS, KINETIC_LAWS
 
@@ -29,7 +30,14 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (:class:`UsageError`), with no usage dump."""
 
     def error(self, message: str) -> None:
-        raise UsageError(message)
+        raise UsageError(message.removeprefix("argument "))
+
+    def parse_known_args(self, args=None, namespace=None):  # noqa: ANN001, ANN201 - argparse's signature
+        for arg in args or ():
+            flag, eq, value = arg.partition("=")
+            if eq and flag.startswith("--") and value == "--":  # argparse would drop it and run on no value
+                self.error(f"{flag}: got '--'; allowed: a value")
+        return super().parse_known_args(args, namespace)
 
 
 def _adder(group: argparse._ArgumentGroup, omit: Sequence[str]):
@@ -64,20 +72,23 @@ def run_options(omit: Sequence[str] = ()) -> Parser:
     """The run options: the model options, the SMA model and the drive; ``omit`` drops flags a command does not read."""
     p = Parser(add_help=False, parents=[model_options(omit), sma_options(omit)])
     add = _adder(p.add_argument_group("drive"), omit)
-    add("--current", type=float, help="heater current amplitude, A (paper: 4)")
-    add("--duty", type=float, help="duty cycle in (0, 1] (paper: 0.25)")
-    add("--period", type=float, help="drive period, s (paper: 240)")
-    add("--cycles", type=int, help="number of drive periods to simulate")
+    add("--current", type=number, help="heater current amplitude, A (paper: 4)")
+    add("--duty", type=number, help="duty cycle in (0, 1] (paper: 0.25)")
+    add("--period", type=number, help="drive period, s (paper: 240)")
+    add("--cycles", type=whole, help="number of drive periods to simulate")
     add("--drive", choices=DRIVE_MODES, help="square wave (--current, --duty, --period; the paper's) or the "
         "thermostat: --current up to the hot setpoint, hold, off until the cold one ([drive] in --config)")
+    add("--allow-long", action="store_true", help=f"run even if it would take more than "
+        f"{bounds.LONG_RUN_S / 3600:g} h here (refused without it)")
     return p
 
 
-def output_options(default_out: str) -> Parser:
-    """``--out`` and ``--quiet``."""
+def output_options(default_out: str, quiet: bool = True) -> Parser:
+    """``--out``, and ``--quiet`` where the command shows progress."""
     p = Parser(add_help=False)
     p.add_argument("--out", type=Path, default=Path(default_out), help=f"output (default: {default_out})")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no per-evaluation log")
+    if quiet:
+        p.add_argument("--quiet", action="store_true", help="no progress bar and no per-evaluation log")
     return p
 
 
@@ -85,25 +96,40 @@ def parallel_options() -> Parser:
     """``--workers`` and ``--scheduler``: where a command's independent simulations run (Dask)."""
     p = Parser(add_help=False)
     g = p.add_argument_group("parallel")
-    g.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
+    g.add_argument("--workers", type=bounded("--workers"), help="local worker processes (default: all cores)")
     g.add_argument("--scheduler", help="address of an existing Dask scheduler (e.g. tcp://host:8786) "
                                        "instead of a local cluster")
     return p
 
 
 def add_command(sub: argparse._SubParsersAction, name: str, help: str, parents: Sequence[Parser] = (),
-                files: Sequence[str] = (), also: Sequence[tuple[str, Sequence[str]]] = ()) -> Parser:
+                files: Sequence[str] = (), also: Sequence[tuple[str, Sequence[str]]] = (), staged: bool = True
+                ) -> Parser:
     """A subcommand whose help ends with what it writes under ``--out``: ``files`` always, and each of ``also``'s
-    ``(when, files)`` only then. Its printout names the same lists (:func:`written`)."""
+    ``(when, files)`` only then. Its printout names the same lists (:func:`written`). With ``staged``, the
+    command line makes the set appear together or not at all (:func:`inchworm_mj.outputs.staged`); a command that
+    writes as it goes (a log, samples to resume from) says ``staged=False``."""
     if files:
         help += "; writes " + ", ".join(f"DIR/{f}" for f in files)
         help += "".join(f" (and {', '.join(f'DIR/{f}' for f in more)} {when})" for when, more in also)
-    return sub.add_parser(name, parents=list(parents), help=help)
+    p = sub.add_parser(name, parents=list(parents), help=help)
+    if files and staged:
+        p.set_defaults(out_files=(*files, *(f for _, more in also for f in more)))
+    return p
 
 
 def written(out: Path, *files: Sequence[str]) -> str:
     """The end of a command's printout: where its files went (one or more lists of names under ``out``)."""
     return "-> " + ", ".join(str(out / f) for names in files for f in names)
+
+
+_BARS: list = []  # the bars made in this process, closed at an error (close_progress_bars)
+
+
+def close_progress_bars() -> None:
+    """End every open progress bar's line, so that what is printed next starts on a line of its own."""
+    while _BARS:
+        _BARS.pop().close()
 
 
 def progress_bar(label: str, quiet: bool) -> Callable[[float, float], None]:
@@ -113,6 +139,7 @@ def progress_bar(label: str, quiet: bool) -> Callable[[float, float], None]:
 
     bar = tqdm(desc=label, total=1.0, disable=quiet, file=sys.stderr, leave=True, dynamic_ncols=True,
                bar_format="{desc} |{bar}| {percentage:3.0f}% [{elapsed}<{remaining}]")
+    _BARS.append(bar)
 
     def report(done: float, total: float) -> None:
         if bar.disable:
@@ -139,37 +166,60 @@ def refuse(args: argparse.Namespace, flags: Sequence[str], why: str, allowed: st
 
 
 # -- parsers of numbers ---------------------------------------------------------------------
-def positive_int(text: str) -> int:
-    """argparse type: a whole number >= 1."""
+def number(text: str) -> float:
+    """argparse type: a number (its range is checked with the parameter it sets)."""
     try:
-        value = int(text)
+        return float(text)
     except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: a whole number >= 1")
-    return value
+        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: a number") from None
+
+
+def whole(text: str) -> int:
+    """argparse type: a whole number (its range is checked with the parameter it sets)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: a whole number") from None
+
+
+def bounded(flag: str) -> Callable[[str], float]:
+    """argparse type of the option ``flag``: a number inside its range in :data:`inchworm_mj.bounds.OPTIONS`."""
+    bound = bounds.OPTIONS[flag]
+
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if bound.whole else float(text)
+        except ValueError:
+            value = None
+        if not bound.holds(value):
+            raise argparse.ArgumentTypeError(f"got {text!r}; allowed: {bound.text()}")
+        return value
+    return parse
 
 
 def check_number(value: float, flag: str, low: float = 0.0, high: float = math.inf, unit: str = "") -> float:
     """``value`` if it is finite and in (``low``, ``high``]; else :class:`ConfigError` naming ``flag``."""
-    if not (math.isfinite(value) and low < value <= high):
-        span = f"above {low:g}" if not math.isfinite(high) else f"above {low:g} and at most {high:g}"
-        raise ConfigError(f"{flag}: got {value!r}; allowed: a number {span}{' ' + unit if unit else ''}")
-    return value
+    return bounds.check(value, flag, bounds.Bound(low, high, above=True, unit=unit))
 
 
-def parse_list(text: str, flag: str, unit: str) -> list[float]:
-    """'2,3,4' -> [2.0, 3.0, 4.0], each finite and > 0; ConfigError naming the flag otherwise."""
+def parse_list(text: str, flag: str) -> list[float]:
+    """'2,3,4' -> [2.0, 3.0, 4.0], each inside the range of ``flag`` in :data:`inchworm_mj.bounds.OPTIONS`;
+    ConfigError naming the flag otherwise."""
+    bound = bounds.OPTIONS[flag]
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         values = []
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        raise ConfigError(f"{flag}: got {text!r}; allowed: comma-separated numbers > 0 ({unit})")
+    if not values or len(values) > MAX_LIST or not all(bound.holds(v) for v in values):
+        raise ConfigError(f"{flag}: got {text!r}; allowed: 1 to {MAX_LIST} comma-separated values, each {bound.text()}")
     return values
 
 
-RANGE_HELP = "START:STOP:COUNT with 0 < START <= STOP and COUNT >= 1 (COUNT 1 needs START == STOP), e.g. 0.2:1.0:9"
+MAX_LIST = 20  # values in a comma-separated list
+
+
+RANGE_HELP = (f"START:STOP:COUNT with 0 < START <= STOP <= {bounds.FRICTION.high:g} and COUNT 1 to "
+              f"{bounds.OPTIONS['grid points'].high:g} (COUNT 1 needs START == STOP), e.g. 0.2:1.0:9")
 
 
 def parse_range(text: str, flag: str) -> np.ndarray:
@@ -181,15 +231,15 @@ def parse_range(text: str, flag: str) -> np.ndarray:
         start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise ConfigError(f"{flag}: got {text!r}; allowed: {RANGE_HELP}") from None
-    if not (math.isfinite(start) and math.isfinite(stop) and 0 < start <= stop and count >= 1
-            and (count > 1 or start == stop)):
+    if not (bounds.FRICTION.holds(start) and bounds.FRICTION.holds(stop) and start <= stop
+            and bounds.OPTIONS["grid points"].holds(count) and (count > 1 or start == stop)):
         raise ConfigError(f"{flag}: got {text!r}; allowed: {RANGE_HELP}")
     return np.linspace(start, stop, count)
 
 
 def parse_bounds(text: str | None, flag: str, default: tuple[float, float] | None) -> tuple[float, float]:
     """``LO:HI`` from the user (0 < LO < HI, finite), else ``default``."""
-    allowed = "LO:HI with 0 < LO < HI, e.g. 1.0:1.5"
+    allowed = f"LO:HI with 0 < LO < HI <= {bounds.FRICTION.high:g}, e.g. 1.0:1.5"
     if text is None:
         if default is None:
             raise ConfigError(f"{flag}: no default; allowed: {allowed}")
@@ -198,9 +248,33 @@ def parse_bounds(text: str | None, flag: str, default: tuple[float, float] | Non
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
         raise ConfigError(f"{flag}: got {text!r}; allowed: {allowed}") from None
-    if not (0 < lo < hi and math.isfinite(hi)):
+    if not (bounds.FRICTION.holds(lo) and bounds.FRICTION.holds(hi) and lo < hi):
         raise ConfigError(f"{flag}: got {text!r}; allowed: {allowed}")
     return lo, hi
+
+
+def over_temp(peak_c: float, params, label: str) -> bool:
+    """Whether a run's spring peaked at ``peak_c`` (C) above its limit ``spring.max_temp_c``; if so, one warning
+    line on stderr naming ``label``, the peak and the limit."""
+    from inchworm_mj.params import ZERO_C_IN_K
+
+    limit_c = params.spring.max_temp_k - ZERO_C_IN_K
+    if not peak_c > limit_c:
+        return False
+    print(f"inchworm-mj: warning: {label}: the spring peaked at {peak_c:.1f} C, above its limit "
+          f"spring.max_temp_c = {limit_c:g} C", file=sys.stderr)
+    return True
+
+
+def check_run_length(args: argparse.Namespace, params, runs: float = 1, simulated_s: float | None = None,
+                     workers: int = 1, extra_s: float = 0.0) -> None:
+    """Refuse (unless ``--allow-long``) a command whose ``runs`` simulations of ``simulated_s`` each (default: the
+    run's cycles and settling), ``workers`` at a time, plus ``extra_s`` of other work, would take more than
+    :data:`inchworm_mj.bounds.LONG_RUN_S` here."""
+    run = params.run
+    each = simulated_s if simulated_s is not None else run.cycles * run.period_s + run.settle_s
+    estimate = bounds.wall_estimate_s(each, math.ceil(runs), workers) + extra_s
+    bounds.check_long(estimate, getattr(args, "allow_long", False), args.command)
 
 
 # -- parameters from the command line ---------------------------------------------------------
@@ -210,6 +284,8 @@ def params_from_args(args: argparse.Namespace, **run_overrides: object):
     from inchworm_mj.sma.limits import check_current
 
     run = {field: getattr(args, flag[2:], None) for field, flag in RUN_FLAGS.items()} | run_overrides
+    if getattr(args, "drive", None) == "thermostat":
+        refuse(args, ("--duty",), "with --drive thermostat (the thermostat decides how long it heats)")
     try:
         sma = {"spring": {"kinetics": getattr(args, "kinetics", None), "force_law": getattr(args, "force_law", None)},
                "thermal": {"assembly": getattr(args, "assembly", None)},

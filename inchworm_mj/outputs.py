@@ -1,4 +1,5 @@
-"""Writing results atomically (temp file + rename) and converting SI to the file units."""
+"""Writing results: each file atomically (temp file + rename), a command's set of files together
+(:func:`staged`), SI converted to the file units, JSON without NaN or Infinity."""
 
 from __future__ import annotations
 
@@ -6,13 +7,18 @@ import contextlib
 import csv
 import io
 import json
+import math
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Sequence
 
+from inchworm_mj.errors import ConfigError
 from inchworm_mj.params import ZERO_C_IN_K
 from inchworm_mj.recording import Result
+
+_STAGES: dict[Path, Path] = {}  # --out folder being staged -> its stage (staged)
 
 # trajectory.csv columns: (column, SI source column, scale, offset)
 TRAJECTORY_COLUMNS = (
@@ -34,8 +40,12 @@ TRAJECTORY_COLUMNS = (
 
 @contextlib.contextmanager
 def atomic_path(path: Path | str) -> Iterator[Path]:
-    """A temp file next to ``path`` to write to: renamed onto ``path`` on success, removed on error."""
+    """A temp file next to ``path`` to write to: renamed onto ``path`` on success, removed on error. A path in a
+    folder being :func:`staged` goes to its stage."""
     path = Path(path)
+    stage = _STAGES.get(path.parent.absolute())
+    if stage is not None:
+        path = stage / path.name
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -65,8 +75,52 @@ def write_csv(path: Path | str, header: Sequence[str], rows: Iterable[Sequence[A
     atomic_write_bytes(path, buf.getvalue().encode())
 
 
+def finite(obj: Any) -> Any:
+    """``obj`` with every float that is not finite replaced by None (JSON has no NaN or Infinity)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    return obj
+
+
 def write_json(path: Path | str, obj: Any) -> None:
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
+    """``obj`` as JSON; a value that is not a finite number (a rate of an instant run, a quantity that was never
+    reached) is written as null."""
+    atomic_write_bytes(path, (json.dumps(finite(obj), indent=2, allow_nan=False) + "\n").encode())
+
+
+@contextlib.contextmanager
+def staged(out: Path, files: Sequence[str]) -> Iterator[Path]:
+    """While a command writes its files into ``out`` (through :func:`atomic_path`), they go to a hidden folder
+    beside it; when the command finishes they move into ``out`` together (each by a rename), and any of ``files``
+    (the names the command may write) that an earlier run left there but this one did not write is removed, so
+    ``out`` holds one run's set. If the command fails or is interrupted, ``out`` is left as it was and the hidden
+    folder goes. Other files in ``out`` are kept."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {str(out)!r} is a file; allowed: a folder (it is made if missing)")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    except OSError as exc:
+        raise ConfigError(f"--out: cannot write in {str(out.parent)!r} ({exc.strerror or exc}); allowed: a "
+                          f"folder this user can write") from None
+    _STAGES[out.absolute()] = stage
+    try:
+        yield stage
+        del _STAGES[out.absolute()]
+        out.mkdir(exist_ok=True)
+        written = {p.name for p in stage.iterdir()}
+        for name in written:
+            os.replace(stage / name, out / name)
+        for name in set(files) - written:
+            (out / name).unlink(missing_ok=True)
+    finally:
+        _STAGES.pop(out.absolute(), None)
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def trajectory_rows(result: Result) -> list[list[float]]:

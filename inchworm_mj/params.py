@@ -11,33 +11,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
-from dataclasses import dataclass, field
-from importlib.resources.abc import Traversable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from inchworm_mj import bounds
 from inchworm_mj.assets import model_file
 from inchworm_mj.errors import ConfigError
+from inchworm_mj.inputs import read_toml
 
 ZERO_C_IN_K = 273.15
 KINETIC_LAWS = ("tanaka", "liang_rogers")  # the phase kinetics of inchworm_mj.sma.kinetics
 PAPER_PRESETS = ("6mm_contraction", "7mm_contraction", "7mm_elongation")  # Table 2's rows (inchworm_mj.sma.force)
-
-
-def positive_field(**kw: Any) -> Any:
-    """A dataclass field that :func:`check_rules` requires finite and > 0."""
-    return field(metadata={"rule": "positive"}, **kw)
-
-
-def nonneg_field(**kw: Any) -> Any:
-    """A dataclass field that :func:`check_rules` requires finite and >= 0."""
-    return field(metadata={"rule": "nonnegative"}, **kw)
-
-
-def fraction_field(**kw: Any) -> Any:
-    """A dataclass field that :func:`check_rules` requires in (0, 1]."""
-    return field(metadata={"rule": "fraction"}, **kw)
 
 
 def check_choice(obj: Any, section: str, name: str, allowed: Any) -> None:
@@ -48,91 +33,69 @@ def check_choice(obj: Any, section: str, name: str, allowed: Any) -> None:
 
 
 def check_rules(obj: Any, section: str) -> None:
-    """ConfigError for the first field of ``obj`` that breaks its rule (the field makers above)."""
+    """ConfigError for the first field of the dataclass ``obj`` whose value is not of its type (a bool is a bool,
+    a count an integer, text a string) or, for a number, outside its range in :data:`inchworm_mj.bounds.PARAMS`."""
     for f in dataclasses.fields(obj):
-        rule = f.metadata.get("rule")
-        value = getattr(obj, f.name)
-        name = f"{section}.{f.name}"
-        if rule is None:
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ConfigError(f"{name}: got {value!r}; allowed: a finite number")
-        if rule == "positive" and value <= 0:
-            raise ConfigError(f"{name}: got {value!r}; allowed: a number > 0")
-        if rule == "nonnegative" and value < 0:
-            raise ConfigError(f"{name}: got {value!r}; allowed: a number >= 0")
-        if rule == "fraction" and not 0 < value <= 1:
-            raise ConfigError(f"{name}: got {value!r}; allowed: a number in (0, 1]")
+        value, name = getattr(obj, f.name), f"{section}.{f.name}"
+        if f.type in ("float", "int"):
+            bounds.check(value, name, bounds.PARAMS[name])
+        elif f.type == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{name}: got {value!r}; allowed: true or false")
+        elif f.type == "str" and not isinstance(value, str):
+            raise ConfigError(f"{name}: got {value!r}; allowed: a string")
 
 
 @dataclass(frozen=True)
 class BodyParams:
     """Silicone body strip (m, kg/m^3, Pa) and its stiffness-reducing blocks."""
 
-    length_m: float = positive_field()
-    width_m: float = positive_field()
-    thickness_m: float = positive_field()
-    density_kg_m3: float = positive_field()
-    young_pa: float = positive_field()
-    hinges: int = positive_field()
-    viscous_time_s: float = nonneg_field()
-    block_count: int = nonneg_field()
-    block_length_m: float = positive_field()
-    block_width_m: float = positive_field()
-    block_height_m: float = positive_field()
+    length_m: float
+    width_m: float
+    thickness_m: float
+    density_kg_m3: float
+    young_pa: float
+    hinges: int
+    viscous_time_s: float
+    block_count: int
+    block_length_m: float
+    block_width_m: float
+    block_height_m: float
 
     def __post_init__(self) -> None:
         check_rules(self, "body")
-        for name in ("hinges", "block_count"):
-            if not isinstance(getattr(self, name), int):
-                raise ConfigError(f"body.{name}: got {getattr(self, name)!r}; allowed: a whole number")
 
 
 @dataclass(frozen=True)
 class FeetParams:
     """Cube feet (m, kg/m^3)."""
 
-    size_m: float = positive_field()
-    density_kg_m3: float = positive_field()
+    size_m: float
+    density_kg_m3: float
 
     def __post_init__(self) -> None:
         check_rules(self, "feet")
-
-
-MIN_RATE_PER_DECADE = 0.005  # below this the tips' creep speed, v_ref exp(-ln 10 / rate), underflows a double
-MAX_RATE_PER_DECADE = 1.0  # friction doubling every 0.3 decade of speed: beyond any rubber measurement
 
 
 @dataclass(frozen=True)
 class SoleParams:
     """The bristled soles: bristle geometry (m), their Maxwell-slip elements, their anisotropy."""
 
-    bristles: int = positive_field()
-    bristle_length_m: float = positive_field()
-    bristle_base_radius_m: float = positive_field()
-    bristle_tip_radius_m: float = positive_field()
-    elements: int = positive_field()
-    load_spread: float = nonneg_field()
-    max_anisotropy: float = nonneg_field()
-    tip_fraction: float = fraction_field()
-    rate_per_decade: float = positive_field()
-    reference_speed_m_s: float = positive_field()
-    dwell_peak: float = nonneg_field()
-    dwell_heal_s: float = positive_field()
-    slip_memory_m: float = positive_field()
+    bristles: int
+    bristle_length_m: float
+    bristle_base_radius_m: float
+    bristle_tip_radius_m: float
+    elements: int
+    load_spread: float
+    max_anisotropy: float
+    tip_fraction: float
+    rate_per_decade: float
+    reference_speed_m_s: float
+    dwell_peak: float
+    dwell_heal_s: float
+    slip_memory_m: float
 
     def __post_init__(self) -> None:
         check_rules(self, "sole")
-        for name in ("bristles", "elements"):
-            if not isinstance(getattr(self, name), int):
-                raise ConfigError(f"sole.{name}: got {getattr(self, name)!r}; allowed: a whole number >= 1")
-        if self.load_spread >= 1.0:
-            raise ConfigError(f"sole.load_spread: got {self.load_spread!r}; allowed: 0 to below 1")
-        if not MIN_RATE_PER_DECADE <= self.rate_per_decade <= MAX_RATE_PER_DECADE:
-            raise ConfigError(f"sole.rate_per_decade: got {self.rate_per_decade!r}; allowed: {MIN_RATE_PER_DECADE} to "
-                              f"{MAX_RATE_PER_DECADE} (relative rise of the tips' friction per decade of slip speed)")
-        if self.dwell_peak > 1.0:
-            raise ConfigError(f"sole.dwell_peak: got {self.dwell_peak!r}; allowed: 0 (off) to 1 (the static triple)")
         if self.bristle_tip_radius_m > self.bristle_base_radius_m:
             raise ConfigError(f"sole.bristle_tip_radius_m: got {self.bristle_tip_radius_m!r}; allowed: at most "
                               f"sole.bristle_base_radius_m ({self.bristle_base_radius_m!r})")
@@ -148,28 +111,28 @@ class SpringParams:
     phase kinetics (``tanaka`` | ``liang_rogers``) and force law (``spring`` | ``paper``: eq. 7 with
     a Table 2 preset, or ``paper_coefficients`` [A1, A2, A3, B1, B2, B3] when given)."""
 
-    wire_diameter_m: float = positive_field()
-    coil_diameter_m: float = positive_field()
-    active_coils: float = positive_field()
-    austenite_length_m: float = positive_field()
-    martensite_set_m: float = nonneg_field()
-    installed_length_m: float = positive_field()
-    attach_height_m: float = positive_field()
-    shear_modulus_austenite_pa: float = positive_field()
-    shear_modulus_martensite_pa: float = positive_field()
-    density_kg_m3: float = positive_field()
-    specific_heat_j_kgk: float = positive_field()
-    latent_heat_j_kg: float = nonneg_field()
-    resistivity_martensite_ohm_m: float = positive_field()
-    resistivity_austenite_ohm_m: float = positive_field()
-    austenite_start_k: float = positive_field()
-    austenite_finish_k: float = positive_field()
-    martensite_start_k: float = positive_field()
-    martensite_finish_k: float = positive_field()
-    stress_coeff_austenite_pa_k: float = positive_field()
-    stress_coeff_martensite_pa_k: float = positive_field()
-    max_temp_k: float = positive_field()
-    damping_n_s_m: float = nonneg_field()
+    wire_diameter_m: float
+    coil_diameter_m: float
+    active_coils: float
+    austenite_length_m: float
+    martensite_set_m: float
+    installed_length_m: float
+    attach_height_m: float
+    shear_modulus_austenite_pa: float
+    shear_modulus_martensite_pa: float
+    density_kg_m3: float
+    specific_heat_j_kgk: float
+    latent_heat_j_kg: float
+    resistivity_martensite_ohm_m: float
+    resistivity_austenite_ohm_m: float
+    austenite_start_k: float
+    austenite_finish_k: float
+    martensite_start_k: float
+    martensite_finish_k: float
+    stress_coeff_austenite_pa_k: float
+    stress_coeff_martensite_pa_k: float
+    max_temp_k: float
+    damping_n_s_m: float
     kinetics: str
     force_law: str
     paper_preset: str
@@ -197,52 +160,37 @@ class SpringParams:
 class ThermalParams:
     """Heat exchange of the spring: with the air (external) or through a silicone sleeve (embedded)."""
 
-    ambient_k: float = positive_field()
-    convection_w_m2k: float = nonneg_field()
-    emissivity: float = nonneg_field()
+    ambient_k: float
+    convection_w_m2k: float
+    emissivity: float
     latent_heat: bool
     phase_change: bool
     assembly: str
-    silicone_conductivity_w_mk: float = positive_field()
-    silicone_density_kg_m3: float = positive_field()
-    silicone_specific_heat_j_kgk: float = positive_field()
-    silicone_diameter_m: float = positive_field()
-    silicone_convection_w_m2k: float = nonneg_field()
-    silicone_emissivity: float = nonneg_field()
+    silicone_conductivity_w_mk: float
+    silicone_density_kg_m3: float
+    silicone_specific_heat_j_kgk: float
+    silicone_diameter_m: float
+    silicone_convection_w_m2k: float
+    silicone_emissivity: float
 
     def __post_init__(self) -> None:
         check_rules(self, "thermal")
         check_choice(self, "thermal", "assembly", ASSEMBLIES)
-        for name in ("emissivity", "silicone_emissivity"):
-            if getattr(self, name) > 1:
-                raise ConfigError(f"thermal.{name}: got {getattr(self, name)!r}; allowed: 0 to 1")
-
-
-MAX_SMA_STEP_S = 0.05  # a longer SMA update would lag the drive's switching by more than the strokes resolve
-MAX_REST_SPEED_M_S = 1e-3  # a stroke moves at ~1e-2 m/s: a robot this fast is not at rest
-MAX_REST_FORCE_N = 1e-3  # 1 % of the spring's ~0.1 N tension
 
 
 @dataclass(frozen=True)
 class ContactParams:
     """Integrator, contact and rest settings (s, m/s, N)."""
 
-    timestep_s: float = positive_field()
-    contact_timeconst_s: float = positive_field()
-    held_slip_m_s: float = positive_field()
-    sma_step_s: float = positive_field()
-    rest_speed_m_s: float = nonneg_field()
-    rest_force_n: float = nonneg_field()
+    timestep_s: float
+    contact_timeconst_s: float
+    held_slip_m_s: float
+    sma_step_s: float
+    rest_speed_m_s: float
+    rest_force_n: float
 
     def __post_init__(self) -> None:
         check_rules(self, "contact")
-        if self.sma_step_s > MAX_SMA_STEP_S:
-            raise ConfigError(f"contact.sma_step_s: got {self.sma_step_s!r}; allowed: up to {MAX_SMA_STEP_S} s "
-                              f"(the SMA's thermal and phase changes are resolved; the default 0.05 is converged)")
-        for name, most in (("rest_speed_m_s", MAX_REST_SPEED_M_S), ("rest_force_n", MAX_REST_FORCE_N)):
-            if getattr(self, name) > most:
-                raise ConfigError(f"contact.{name}: got {getattr(self, name)!r}; allowed: 0 to {most:g} (0: take "
-                                  f"every step; a larger value would freeze a robot that moves)")
 
 
 @dataclass(frozen=True)
@@ -250,17 +198,15 @@ class RunParams:
     """What to run: surface name, square-wave drive (A, s), length and sampling."""
 
     surface: str
-    current_a: float = nonneg_field()
-    duty: float = fraction_field()
-    period_s: float = positive_field()
-    cycles: int = positive_field()
-    settle_s: float = nonneg_field()
-    record_hz: float = positive_field()
+    current_a: float
+    duty: float
+    period_s: float
+    cycles: int
+    settle_s: float
+    record_hz: float
 
     def __post_init__(self) -> None:
         check_rules(self, "run")
-        if not isinstance(self.cycles, int):
-            raise ConfigError(f"run.cycles: got {self.cycles!r}; allowed: a whole number >= 1")
 
 
 DRIVE_MODES = ("square", "thermostat")
@@ -275,28 +221,26 @@ class DriveParams:
 
     mode: str
     sensor: str
-    stress_pa: float = nonneg_field()
-    hot_above_af_kelvin: float = field(metadata={"rule": "finite"})
-    cold_above_mf_kelvin: float = field(metadata={"rule": "finite"})
-    hold_s: float = nonneg_field()
-    kp_a_per_kelvin: float = nonneg_field()
-    ki_a_per_kelvin_s: float = nonneg_field()
-    reextended_frac: float = fraction_field()
-    sensor_sample_s: float = positive_field()
-    sensor_tau_s: float = nonneg_field()
-    sensor_noise_kelvin: float = nonneg_field()
-    sensor_resolution_kelvin: float = nonneg_field()
-    resistance_tcr_per_kelvin: float = positive_field()
-    resistance_noise_ohm: float = nonneg_field()
-    resistance_resolution_ohm: float = nonneg_field()
-    noise_seed: int = nonneg_field()
+    stress_pa: float
+    hot_above_af_kelvin: float
+    cold_above_mf_kelvin: float
+    hold_s: float
+    kp_a_per_kelvin: float
+    ki_a_per_kelvin_s: float
+    reextended_frac: float
+    sensor_sample_s: float
+    sensor_tau_s: float
+    sensor_noise_kelvin: float
+    sensor_resolution_kelvin: float
+    resistance_tcr_per_kelvin: float
+    resistance_noise_ohm: float
+    resistance_resolution_ohm: float
+    noise_seed: int
 
     def __post_init__(self) -> None:
         check_rules(self, "drive")
         check_choice(self, "drive", "mode", DRIVE_MODES)
         check_choice(self, "drive", "sensor", SENSORS)
-        if not isinstance(self.noise_seed, int):
-            raise ConfigError(f"drive.noise_seed: got {self.noise_seed!r}; allowed: a whole number >= 0")
 
 
 @dataclass(frozen=True)
@@ -374,17 +318,6 @@ SECTIONS = {
 }
 
 
-def read_toml(path: Path | str | Traversable) -> dict[str, Any]:
-    """A TOML file as a dict; ConfigError (one line) if it is missing or not TOML."""
-    try:
-        with (Path(path) if isinstance(path, str) else path).open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"config: file {str(path)!r} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config: {path} is not valid TOML ({exc})") from None
-
-
 def section_kwargs(cls: type, section: str, table: dict[str, Any]) -> dict[str, Any]:
     """A TOML table as keyword arguments of the dataclass ``cls`` (``_c`` keys to ``_k`` in kelvin); ConfigError
     naming an unknown key."""
@@ -453,7 +386,7 @@ def load_bands(path: Path | str | None = None) -> dict[str, Band]:
                 raise ConfigError(f"bands.{prefix}.{key}: got {value!r}; allowed: a table with low, high, source")
             walk(f"{prefix}.{key}" if prefix else key, value)
 
-    walk("", read_toml(path or model_file("bands.toml")))
+    walk("", read_toml(path or model_file("bands.toml"), "bands"))
     return out
 
 

@@ -48,6 +48,7 @@ class Result:
     wall_s: float
     sim_s: float
     rested_s: float = 0.0  # drive time spent at rest, without physics steps (Simulation.step)
+    heater_on_s: float = 0.0  # drive time with the heater on, exact to the drive's switching times
 
     def summary(self) -> dict:
         """The user-facing summary (units in the key names)."""
@@ -74,4 +75,5 @@ class Result:
             "wall_s": self.wall_s,
             "realtime_factor": self.sim_s / self.wall_s if self.wall_s > 0 else float("inf"),
             "rested_frac": self.rested_s / self.sim_s if self.sim_s > 0 else 0.0,
+            "heater_on_frac": self.heater_on_s / self.sim_s if self.sim_s > 0 else 0.0,
         }

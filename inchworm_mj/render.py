@@ -29,7 +29,8 @@ from PIL import Image, ImageDraw, ImageFont
 
 from inchworm_mj import glbackend, outputs
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import output_options, params_from_args, progress_bar, run_options
+from inchworm_mj.options import (bounded, check_run_length, output_options, over_temp, params_from_args, progress_bar,
+                                 run_options)
 from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.sim import Simulation
 from inchworm_mj.tracking import markers as aruco
@@ -43,6 +44,7 @@ WIDE_LANE = 3.0  # a lane wider than this (width / height) gets its overlay on o
 RULER_SITE_GROUP = 4  # site group of the ruler ticks in models/scene.xml (the only sites shown)
 MP4_QUALITY = 6  # imageio-ffmpeg quality 0-10; 6 is H.264 CRF 20
 SEPARATOR_RGB = (20, 20, 20)
+RENDER_COST_S_PER_PIXEL = 0.5 / (960 * 540)  # a generous CPU render + encode of a frame (s per pixel)
 WHITE, HOT, DIM = (255, 255, 255), (255, 120, 70), (190, 190, 190)
 
 Segment = tuple[str, tuple[int, int, int]]  # a piece of overlay text and its colour
@@ -140,6 +142,11 @@ class Lane:
     def moved_mm(self) -> float:
         """Centre-of-mass displacement since drive start (mm)."""
         return (self.sim.com_x_m - self.x0_m) * 1e3
+
+    def record(self) -> dict:
+        """The lane's surface, crawl (mm) and the spring's peak temperature (C) so far."""
+        return {"surface": self.sim.params.surface.name, "displacement_mm": self.moved_mm,
+                "max_sma_temp_c": self.sim.peak_temp_k - ZERO_C_IN_K}
 
     def rgb(self) -> np.ndarray:
         """The current scene as an (h, w, 3) uint8 image, without overlay."""
@@ -307,7 +314,7 @@ def render_video(params_list: Sequence[Params], out: Path, camera: str = "side",
         t2 = time.perf_counter()
         writer.finish()
         timing.encode_s += time.perf_counter() - t2
-        moved = [{"surface": p.surface.name, "displacement_mm": lane.moved_mm} for p, lane in zip(params_list, lanes)]
+        moved = [lane.record() for lane in lanes]
     return {"out": str(out), "bytes": out.stat().st_size, "frames": len(times), "width": width, "height": height,
             "fps": fps, "speedup": speedup, "video_s": len(times) / fps, "camera": camera,
             "backend": glbackend.activate(), "lanes": moved, **timing.summary(len(times))}
@@ -337,11 +344,11 @@ def render_filmstrip(params: Params, out: Path, camera: str = "side", width: int
             timing.render_s += time.perf_counter() - t1
             if progress is not None:
                 progress(k + 1, frames)
-        moved = lane.moved_mm
+        moved = lane.record()
         stack(panels).save(tmp, format="PNG", optimize=True)
     return {"out": str(out), "bytes": out.stat().st_size, "frames": frames, "width": width,
             "height": height * frames, "camera": camera, "backend": glbackend.activate(),
-            "lanes": [{"surface": params.surface.name, "displacement_mm": moved}], **timing.summary(frames)}
+            "lanes": [moved], **timing.summary(frames)}
 
 
 # -- command line ------------------------------------------------------------------------------
@@ -349,7 +356,9 @@ def _cannot_write(out: Path, exc: OSError) -> ConfigError:
     return ConfigError(f"--out: cannot write {str(out)!r} ({exc.strerror or exc}); allowed: a writable path")
 
 
-def _print_summary(s: dict) -> None:
+def _print_summary(s: dict, params: Params) -> None:
+    for lane in s["lanes"]:
+        over_temp(lane["max_sma_temp_c"], params, lane["surface"])
     moved = ", ".join(f"{lane['surface']} {lane['displacement_mm']:+.2f} mm" for lane in s["lanes"])
     print(f"moved: {moved}")
     video = f" ({s['video_s']:.1f} s at {s['fps']:g} fps, {s['speedup']:g}x)" if "video_s" in s else ""
@@ -368,31 +377,35 @@ def run_render(args: argparse.Namespace) -> int:
     else:
         params_list = [params_from_args(args)]
     out = Path(str(args.out).replace("<surface>", "_".join(p.surface.name for p in params_list)))
+    run = params_list[0].run
+    frames = run.cycles * run.period_s / args.speedup * args.fps
+    check_run_length(args, params_list[0], len(params_list),
+                     extra_s=frames * len(params_list) * args.width * args.height * RENDER_COST_S_PER_PIXEL)
     try:
         s = render_video(params_list, out, args.camera, args.width, args.height, args.fps, args.speedup,
                          progress_bar(f"render {out.name}", args.quiet), args.markers)
     except OSError as exc:
         raise _cannot_write(out, exc) from None
-    _print_summary(s)
+    _print_summary(s, params_list[0])
     return 0
 
 
 def run_filmstrip(args: argparse.Namespace) -> int:
-
     params = params_from_args(args)
+    check_run_length(args, params)
     try:
         s = render_filmstrip(params, args.out, args.camera, args.width, args.height, args.frames,
                              progress_bar(f"filmstrip {args.out.name}", args.quiet))
     except OSError as exc:
         raise _cannot_write(args.out, exc) from None
-    _print_summary(s)
+    _print_summary(s, params)
     return 0
 
 
 def _view_options(p: argparse.ArgumentParser, width: int, height: int, what: str) -> None:
     p.add_argument("--camera", choices=CAMERAS, default="side", help="fixed side or top view, or track the robot")
-    p.add_argument("--width", type=int, default=width, help=f"{what} width, px (default {width})")
-    p.add_argument("--height", type=int, default=height, help=f"{what} height, px (default {height})")
+    p.add_argument("--width", type=bounded("--width"), default=width, help=f"{what} width, px (default {width})")
+    p.add_argument("--height", type=bounded("--height"), default=height, help=f"{what} height, px (default {height})")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -400,8 +413,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="simulate --cycles (default 1) drive periods and write a gait video (.mp4 or .gif, "
                             "by the --out ending; <surface> in --out becomes the surface name(s))")
     p.add_argument("--surfaces", help="comma-separated surfaces, one labelled lane each (e.g. wood,paper,sandpaper)")
-    p.add_argument("--speedup", type=float, default=60.0, help="sim seconds per video second (default 60)")
-    p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
+    p.add_argument("--speedup", type=bounded("--speedup"), default=60.0, help="sim seconds per video second (default 60)")
+    p.add_argument("--fps", type=bounded("--fps"), default=30.0, help="video frames per second (default 30)")
     p.add_argument("--markers", action="store_true",
                    help=f"draw the tracker's ArUco markers on the feet's sides ({aruco.SIDE_M * 1e3:g} mm, "
                         f"{aruco.DICTIONARY}, id {aruco.IDS['rear']} rear, {aruco.IDS['front']} front; "
@@ -411,6 +424,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("filmstrip", parents=[run_options(), output_options("renders/gait.png")],
                        help="one PNG of frames across the last of --cycles (default 1) drive periods "
                             "(rest, arched, relaxed), top to bottom")
-    p.add_argument("--frames", type=int, default=5, help="panels across the period (default 5)")
+    p.add_argument("--frames", type=bounded("--frames"), default=5, help="panels across the period (default 5)")
     _view_options(p, 960, 300, "panel")
     p.set_defaults(func=run_filmstrip, cycles=1)

@@ -44,6 +44,7 @@ from inchworm_mj.sma.model import SmaModel
 INITIAL_MARTENSITE = 0.99  # eq. 15: full martensite is held at 0.99
 MAX_SPEED_M_S = 1.0  # a 60 mm crawler moving faster than this has blown up
 CHECK_EVERY = 100  # steps between blow-up checks when not recording
+EDGE_TOLERANCE_S = 1e-9  # a drive edge this close to an SMA interval's end falls on it (whole steps sum inexactly)
 
 
 class Simulation:
@@ -69,6 +70,8 @@ class Simulation:
         self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
         self._driving = False  # heater off while settling
         self._unchecked = False  # physics steps taken since the last check()
+        self.heater_on_s = 0.0  # drive time with the heater on (s), exact to the drive's switching times
+        self.peak_temp_k = 0.0  # the highest wire temperature of any SMA update (K)
         mujoco.mj_forward(m, d)
         # views into fixed buffers, made once (each attribute access builds a new view)
         self._site_xpos, self._subtree_com = d.site_xpos, d.subtree_com
@@ -146,9 +149,8 @@ class Simulation:
         if not resting and self._steps % self._roll_steps == 0:
             for foot in self.feet:
                 foot.follow_contacts(self.data)
-        state = spring.state()
-        current = self.drive.current(self.time_s, state[0], state[1]) if self._driving else 0.0
-        offset, rate, length = spring.update(current, self._sma_interval_s)
+        offset, rate, length = spring.update(self._segments())
+        self.peak_temp_k = max(self.peak_temp_k, spring.temp_k)
         if resting and not rest.resting:  # coming to rest: at the force of the law the last stepped interval reached
             rest.begin(spring.applied_force(length))
         if resting and rest.holds(min(0.0, offset + rate * length)):
@@ -157,6 +159,30 @@ class Simulation:
             return True
         spring.ramp_to(offset, rate)
         return False
+
+    def _segments(self) -> list[tuple[float, float]]:
+        """The heater current over the coming SMA interval: (current A, duration s) parts, split at the drive's
+        switching times (a drive with ``next_edge``), so a short on- or off-time is honoured exactly."""
+        t, end = self.time_s, self.time_s + self._sma_interval_s
+        if not self._driving:
+            return [(0.0, self._sma_interval_s)]
+        next_edge = getattr(self.drive, "next_edge", None)
+        if next_edge is None:  # a drive that switches only at SMA updates (it is told the state at each)
+            state = self.spring.state()
+            current = self.drive.current(t, state[0], state[1])
+            self.heater_on_s += self._sma_interval_s if current > 0.0 else 0.0
+            return [(current, self._sma_interval_s)]
+        segments = []
+        while True:
+            edge = next_edge(t)
+            stop = edge if edge < end - EDGE_TOLERANCE_S else end  # an edge on the interval's end is its end
+            current = self.drive.current(0.5 * (t + stop))  # mid-part: clear of the edges' rounding
+            duration = self._sma_interval_s if not segments and stop >= end else stop - t
+            segments.append((current, duration))
+            self.heater_on_s += duration if current > 0.0 else 0.0
+            if stop >= end:
+                return segments
+            t = stop
 
     def step(self, nstep: int = 1) -> None:
         """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them; an interval at rest
@@ -174,8 +200,15 @@ class Simulation:
                 hooks.arm(d, k)
                 mujoco.mj_step(m, d, k)
                 self._unchecked = True
+                if hooks.failed_row(d):
+                    raise SimulationError(self._failure(hooks.failed_row(d)))
             self._steps += k
             nstep -= k
+
+    def _failure(self, row: int) -> str:
+        what = f"the {('rear', 'front')[row - 1]} foot's sole law" if row <= len(self.feet) else "the spring's force ramp"
+        return (f"{what} failed at t = {self.time_s:.3f} s (a division by zero or an overflow in the per-step rule); "
+                f"check the surface's coefficients and the [sole] values")
 
     def check(self) -> None:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
@@ -239,4 +272,4 @@ def simulate(params: Params, drive: Drive | None = None,
         sim.advance_to(duration, every, on_sample)
         if progress is not None:
             progress(duration, duration)
-    return Result(params, traj, time.perf_counter() - start, duration, sim.rested_s)
+    return Result(params, traj, time.perf_counter() - start, duration, sim.rested_s, sim.heater_on_s)

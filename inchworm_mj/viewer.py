@@ -20,7 +20,7 @@ from pathlib import Path
 
 from inchworm_mj.drive import Drive, make_drive
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import params_from_args, refuse, run_options
+from inchworm_mj.options import bounded, params_from_args, refuse, run_options
 from inchworm_mj.params import ZERO_C_IN_K
 
 KEY_SPACE = 32  # GLFW key codes
@@ -98,8 +98,6 @@ def port_number(text: str) -> int:
 
 
 def run_view(args: argparse.Namespace) -> int:
-    if not args.speedup > 0 or not math.isfinite(args.speedup):
-        raise ConfigError(f"--speedup: got {args.speedup!r}; allowed: a number > 0")
     if args.web:
         from inchworm_mj.webview.server import run_web
 
@@ -145,16 +143,16 @@ def run_view(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("view", parents=[run_options(omit=("--cycles",))],
+    p = sub.add_parser("view", parents=[run_options(omit=("--cycles", "--allow-long"))],
                        help="watch the simulation live in MuJoCo's viewer (needs a display); Space pauses, "
                             "Enter cycles the heater: drive, on, off; --web serves it to a browser instead")
-    p.add_argument("--speedup", type=float, default=10.0,
-                   help="simulated seconds per wall-clock second (default 10; the simulation manages ~25)")
+    p.add_argument("--speedup", type=bounded("--speedup"), default=10.0,
+                   help="simulated seconds per wall-clock second (default 10; the simulation alone runs at up to ~250 here)")
     web = p.add_argument_group("web viewer (MuJoCo Studio, headless; see README)")
     web.add_argument("--web", action="store_true",
                      help="serve the simulation through MuJoCo Studio's web viewer, with a panel of plots and drive "
                           "controls; open the printed URL in a browser (heater off until the panel starts the drive)")
-    web.add_argument("--port", type=port_number, help="with --web: the port (default 8080; 0: the first free one "
+    web.add_argument("--port", type=bounded("--port"), help="with --web: the port (default 8080; 0: the first free one "
                                                       "from 8080)")
     web.add_argument("--host", help="with --web: the address to listen on (default 127.0.0.1, this machine only; "
                                     "0.0.0.0 for every interface: no authentication)")

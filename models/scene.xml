@@ -4,7 +4,7 @@
 
   <option integrator="implicitfast" cone="elliptic"/>
 
-  <size nuserdata="131" nkey="1"/>
+  <size nuserdata="132" nkey="1"/>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>

@@ -165,3 +165,17 @@ def test_a_command_writes_the_files_its_help_and_printout_name(tmp_path, capsys,
     assert sorted(Path(p.rstrip(",")).name for p in printed) == on_disk
     named = _help_line(argv[0]).split("writes ")[1].split(" (and ")[0]
     assert sorted(f.removeprefix("DIR/").rstrip(",") for f in named.split()) == on_disk
+
+
+def test_the_readme_states_the_melting_currents_of_both_assemblies() -> None:
+    """The README's limits (external and embedded spring) are the model's, to the digit shown."""
+    import dataclasses
+
+    from inchworm_mj.sma.limits import max_current_a
+    from inchworm_mj.sma.model import SmaModel
+
+    p = load_params()
+    limits = [max_current_a(SmaModel.from_params(p.spring, dataclasses.replace(p.thermal, assembly=a)))
+              for a in ("external", "embedded")]
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8").split())
+    assert (f"{limits[0]:.1f} A for the default external spring, {limits[1]:.1f} A embedded" in readme), limits

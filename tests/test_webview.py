@@ -98,7 +98,7 @@ def test_the_panel_refuses_what_the_command_line_refuses_with_its_line(settings,
 
 def test_the_thermostat_refuses_a_hot_setpoint_at_the_temperature_limit(tmp_path, capsys) -> None:
     cfg = tmp_path / "hot.toml"
-    cfg.write_text("[drive]\nhot_above_af_kelvin = 200.0\n")
+    cfg.write_text("[drive]\nhot_above_af_kelvin = 90.0\n")  # 78 + 0.4 + 90 C: above the 150 C limit
     assert main(["simulate", "--drive", "thermostat", "--config", str(cfg), "--quiet", "--out", str(tmp_path)]) == 2
     cli_line = capsys.readouterr().err.strip().removeprefix("inchworm-mj: error: ")
     with pytest.raises(ConfigError) as refused:

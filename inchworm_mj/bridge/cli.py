@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from inchworm_mj import outputs
+from inchworm_mj import bounds, outputs
 from inchworm_mj.bridge.emulator import MAX_TIME_SCALE, MIN_TIME_SCALE, Emulator, SpringSensor
 from inchworm_mj.bridge.keepalive import HEARTBEAT_S
 from inchworm_mj.bridge.mirror import check_plan, dry_run, make_plan, mirror
@@ -17,8 +17,8 @@ from inchworm_mj.bridge.protocol import BoardLimits, FaultCode
 from inchworm_mj.bridge.safety import Limits
 from inchworm_mj.bridge.transport import Link
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import (add_command, check_number, output_options, params_from_args, run_options,
-                                 set_option_help, written)
+from inchworm_mj.options import (add_command, bounded, check_number, number, output_options, params_from_args,
+                                 run_options, set_option_help, written)
 from inchworm_mj.params import ZERO_C_IN_K
 from inchworm_mj.sma import protection
 from inchworm_mj.sma.model import SmaModel
@@ -26,6 +26,7 @@ from inchworm_mj.sma.model import SmaModel
 # the run options bridge limits does not read (it needs the spring, its kinetics and the current)
 LIMITS_OMIT = ("--surface", "--surface-file", "--assembly", "--force-law", "--duty", "--period", "--cycles", "--drive")
 MIRROR_FILES = ("frames.jsonl", "summary.json")
+MAX_MIRROR_TIME_SCALE = 100.0  # faster, the board's scaled pulses (the paper's 60 s: 0.6 s) near its timer's resolution
 LIMIT_FLAGS = {  # Limits field: (flag, unit, help)
     "max_current_a": ("--max-current", "A", "largest current the host sends"),
     "max_on_time_s": ("--max-on-time", "s", "longest single pulse on the board"),
@@ -52,7 +53,9 @@ def _limits(args: argparse.Namespace, max_temp_k: float) -> Limits:
 
 def run_mirror(args: argparse.Namespace) -> int:
     params = params_from_args(args)
-    time_scale = check_number(args.time_scale, "--time-scale")
+    time_scale = check_number(args.time_scale, "--time-scale", high=MAX_MIRROR_TIME_SCALE)
+    run = params.run
+    bounds.check_long((run.cycles * run.period_s + run.settle_s) / time_scale, args.allow_long, "bridge mirror")
     limits = _limits(args, params.spring.max_temp_k)
     plan = make_plan(params, time_scale)
     peak_c = check_plan(plan, params, limits) - ZERO_C_IN_K  # refuses before anything is opened or sent
@@ -156,28 +159,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     bsub = bridge.add_subparsers(dest="bridge_command", required=True)
 
     p = add_command(bsub, "mirror", "run the simulation and the board side by side",
-                    [run_options(), output_options("out/bridge")], MIRROR_FILES)
+                    [run_options(), output_options("out/bridge")], MIRROR_FILES, staged=False)  # the log as it goes
     p.add_argument("--port", help="serial port, pseudo-terminal or socket://HOST:PORT of the board")
-    p.add_argument("--baud", type=int, default=115200, help="serial speed (default: 115200)")
-    p.add_argument("--time-scale", type=float, default=1.0,
+    p.add_argument("--baud", type=bounded("--baud"), default=115200, help="serial speed (default: 115200)")
+    p.add_argument("--time-scale", type=number, default=1.0,
                    help="simulated seconds per wall-clock second; the board's timing is scaled alike (default: 1)")
     p.add_argument("--dry-run", action="store_true", help="check the drive and print what would be sent, send nothing")
     p.add_argument("--clear-fault", action="store_true", help="clear a fault latched on the board before starting")
     g = p.add_argument_group("safety limits (the SMA temperature limit is spring.max_temp_c in --config)")
     for name, (flag, unit, text) in LIMIT_FLAGS.items():
         default = getattr(Limits(), name)
-        g.add_argument(flag, dest=name, type=float, default=default,
+        g.add_argument(flag, dest=name, type=number, default=default,
                        help=f"{text}{', ' + unit if unit else ''} (default: {default:g})")
     p.set_defaults(func=run_mirror)
 
     e = bsub.add_parser("emulate", help="a software board on a pseudo-terminal (or TCP) to mirror to")
-    e.add_argument("--tcp", type=int, metavar="PORT", help="serve socket://127.0.0.1:PORT instead (0: any free port)")
+    e.add_argument("--tcp", type=bounded("--tcp"), metavar="PORT", help="serve socket://127.0.0.1:PORT instead (0: any free port)")
     e.add_argument("--sensor", action="store_true",
                    help="fake a current sensor and a thermocouple on the spring (lumped model of --config)")
-    e.add_argument("--time-scale", type=float, help=f"with --sensor: speed of the fake spring's physics, "
+    e.add_argument("--time-scale", type=number, help=f"with --sensor: speed of the fake spring's physics, "
                    f"{MIN_TIME_SCALE:g} to {MAX_TIME_SCALE:g} (default: 1)")
     e.add_argument("--config", type=Path, help="with --sensor: TOML file overriding any parameter of the fake spring")
-    e.add_argument("--duration", type=float, help="stop after this many seconds (default: at Ctrl-C)")
+    e.add_argument("--duration", type=bounded("--duration"), help="stop after this many seconds (default: at Ctrl-C)")
     e.add_argument("--quiet", action="store_true", help="do not print output changes and faults")
     e.set_defaults(func=run_emulate)
 

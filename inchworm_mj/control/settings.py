@@ -13,8 +13,8 @@ from typing import Any
 
 from inchworm_mj.assets import model_file
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.params import (check_choice, check_rules, fraction_field, nonneg_field, positive_field, read_toml,
-                                section_kwargs)
+from inchworm_mj.inputs import read_toml
+from inchworm_mj.params import check_choice, check_rules, section_kwargs
 
 PID_MODES = ("continuous", "on_off", "temperature")
 
@@ -24,11 +24,11 @@ class PidSettings:
     """Digital displacement controller: sampling (s), actuator mode, derivative filter, stroke guard."""
 
     mode: str
-    control_period_s: float = positive_field()
-    pwm_window_s: float = positive_field()
-    derivative_filter: float = positive_field()
-    stroke_spent_frac: float = fraction_field()
-    reextended_frac: float = fraction_field()
+    control_period_s: float
+    pwm_window_s: float
+    derivative_filter: float
+    stroke_spent_frac: float
+    reextended_frac: float
 
     def __post_init__(self) -> None:
         check_rules(self, "pid")
@@ -43,9 +43,9 @@ class CascadeSettings:
     (K/m, K/(m s)), and how close to the top of the band (K) the spring must be for the stroke to
     count as spent."""
 
-    kp_kelvin_per_m: float = nonneg_field()
-    ki_kelvin_per_m_s: float = nonneg_field()
-    spent_margin_kelvin: float = nonneg_field()
+    kp_kelvin_per_m: float
+    ki_kelvin_per_m_s: float
+    spent_margin_kelvin: float
 
     def __post_init__(self) -> None:
         check_rules(self, "cascade")
@@ -55,10 +55,10 @@ class CascadeSettings:
 class TuningSettings:
     """The paper's tuning rule (Kp = fraction of the critical gain) and Ziegler-Nichols times."""
 
-    gain_fraction: float = fraction_field()
-    integral_time_ratio: float = positive_field()
-    derivative_time_ratio: float = nonneg_field()
-    identify_horizon_s: float = positive_field()
+    gain_fraction: float
+    integral_time_ratio: float
+    derivative_time_ratio: float
+    identify_horizon_s: float
 
     def __post_init__(self) -> None:
         check_rules(self, "tuning")
@@ -68,9 +68,9 @@ class TuningSettings:
 class ResponseSettings:
     """Step target (m), time simulated after the reference settles (s), settling band (fraction)."""
 
-    step_m: float = positive_field()
-    hold_s: float = positive_field()
-    settling_band: float = fraction_field()
+    step_m: float
+    hold_s: float
+    settling_band: float
 
     def __post_init__(self) -> None:
         check_rules(self, "response")
@@ -80,10 +80,10 @@ class ResponseSettings:
 class EnvSettings:
     """dm_env task: agent step (s), episode length (s), current limit (A), temperature penalty (1/K)."""
 
-    control_timestep_s: float = positive_field()
-    episode_s: float = positive_field()
-    max_current_a: float = positive_field()
-    temp_penalty_per_k: float = nonneg_field()
+    control_timestep_s: float
+    episode_s: float
+    max_current_a: float
+    temp_penalty_per_k: float
 
     def __post_init__(self) -> None:
         check_rules(self, "env")
@@ -108,16 +108,16 @@ class GaitSettings:
     duty_bounds: tuple[float, float]
     period_bounds_s: tuple[float, float]
     baseline: tuple[float, float, float]  # the paper's gait: current (A), duty, period (s)
-    cycles: int = positive_field()
-    simplex_step: float = fraction_field()
-    evaluations: int = positive_field()
-    variant_evaluations: int = positive_field()
+    cycles: int
+    simplex_step: float
+    evaluations: int
+    variant_evaluations: int
     thermostat_current_bounds_a: tuple[float, float]
     hot_above_af_bounds_kelvin: tuple[float, float]
     cold_above_mf_bounds_kelvin: tuple[float, float]
-    thermostat_max_s: float = positive_field()
-    thermostat_evaluations: int = positive_field()
-    thermostat_variant_evaluations: int = positive_field()
+    thermostat_max_s: float
+    thermostat_evaluations: int
+    thermostat_variant_evaluations: int
     variants: tuple[Variant, ...] = ()
 
     def __post_init__(self) -> None:
@@ -129,10 +129,6 @@ class GaitSettings:
                 raise ConfigError(f"gait.{name}: got {[lo, hi]}; allowed: [low, high] with 0 <= low < high")
         if not (0 < self.duty_bounds[0] and self.duty_bounds[1] <= 1):
             raise ConfigError(f"gait.duty_bounds: got {list(self.duty_bounds)}; allowed: inside (0, 1]")
-        for name in ("cycles", "evaluations", "variant_evaluations", "thermostat_evaluations",
-                     "thermostat_variant_evaluations"):
-            if not isinstance(getattr(self, name), int):
-                raise ConfigError(f"gait.{name}: got {getattr(self, name)!r}; allowed: a whole number >= 1")
 
 
 @dataclass(frozen=True)

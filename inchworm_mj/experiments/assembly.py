@@ -18,10 +18,12 @@ import numpy as np
 from inchworm_mj import outputs
 from inchworm_mj.drive import SquareWave
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import add_command, output_options, params_from_args, progress_bar, run_options, written
+from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, over_temp, params_from_args,
+                                 progress_bar, run_options, written)
 from inchworm_mj.params import ASSEMBLIES, ZERO_C_IN_K, Params
 from inchworm_mj.sim import Simulation
 from inchworm_mj.sma.cycle import RECOVERED_MARTENSITE, sma_cycle_s
+from inchworm_mj.sma.limits import check_current
 
 COLUMNS = ("assembly", "current_a", "heat_s", "sma_cycle_s", "peak_temp_c")
 ASSEMBLY_FILES = ("assembly.csv", "assembly.png")
@@ -65,9 +67,11 @@ def plot(runs: dict[str, dict[str, np.ndarray]], heat_s: float, path) -> None:
 
 def run_compare_assembly(args: argparse.Namespace) -> int:
     base = params_from_args(args)
+    check_current(base, "--current" if args.current is not None else "run.current_a", assemblies=ASSEMBLIES)
     heat_s = base.run.duty * base.run.period_s
     if not args.max_s > heat_s:
         raise ConfigError(f"--max-s: got {args.max_s!r}; allowed: more than the heating time {heat_s:g} s")
+    check_run_length(args, base, len(ASSEMBLIES), simulated_s=args.max_s)
     runs, rows = {}, []
     for name in ASSEMBLIES:
         p = dataclasses.replace(base, thermal=dataclasses.replace(base.thermal, assembly=name))
@@ -75,6 +79,8 @@ def run_compare_assembly(args: argparse.Namespace) -> int:
         runs[name] = r
         rows.append([name, base.run.current_a, heat_s, sma_cycle_s(r["t_s"], r["current_a"], r["xi"]),
                      float(r["temp_k"].max() - ZERO_C_IN_K)])
+    for name, _, _, _, peak_c in rows:
+        over_temp(peak_c, base, f"the {name} spring")
     table, figure = ASSEMBLY_FILES
     outputs.write_csv(args.out / table, COLUMNS, rows)  # csv writes None (no cycle) as an empty field
     plot(runs, heat_s, args.out / figure)
@@ -92,5 +98,5 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "one pulse (duty x period of heating)",
                     [run_options(omit=("--assembly", "--cycles", "--drive")), output_options("out/assembly")],
                     ASSEMBLY_FILES)
-    p.add_argument("--max-s", type=float, default=1800.0, help="give up waiting for martensite after this, s")
+    p.add_argument("--max-s", type=bounded("--max-s"), default=1800.0, help="give up waiting for martensite after this, s")
     p.set_defaults(func=run_compare_assembly)

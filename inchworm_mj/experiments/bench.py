@@ -18,14 +18,14 @@ from typing import Callable
 import numpy as np
 
 from inchworm_mj import outputs
-from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import (add_command, output_options, params_from_args, parse_list, progress_bar, sma_options,
-                                 written)
+from inchworm_mj.options import (add_command, bounded, output_options, over_temp, params_from_args, parse_list,
+                                 progress_bar, sma_options, written)
 from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.sma import force as force_law
 from inchworm_mj.sma.bench import (BENCH_COLUMNS, STANDARD_GRAVITY_M_S2, BenchRun, branch_temperature_at,
                                    hysteresis_branches, run_bench)
 from inchworm_mj.sma.cycle import energy_balance, sma_cycle_s
+from inchworm_mj.sma.limits import check_current
 from inchworm_mj.sma.model import SmaModel
 
 PAPER_LOADS_G = (10.0, 20.0)  # [paper] fitted with 10 g, validated with 20 g
@@ -227,15 +227,10 @@ def plot_table2(model: SmaModel, reference: BenchRun | None, path: Path) -> None
 
 
 def run_bench_test(args: argparse.Namespace) -> int:
-    loads = parse_list(args.load_g, "--load-g", "g")
-    currents = parse_list(args.currents, "--current", "A")
-    for flag, value in (("--heat-s", args.heat_s), ("--cool-s", args.cool_s), ("--sample-hz", args.sample_hz)):
-        if not value > 0:
-            raise ConfigError(f"{flag}: got {value!r}; allowed: a number > 0")
-    for flag, value in (("--noise-temp-c", args.noise_temp_c), ("--noise-strain-pct", args.noise_strain_pct)):
-        if not value >= 0:
-            raise ConfigError(f"{flag}: got {value!r}; allowed: a number >= 0")
+    loads = parse_list(args.load_g, "--load-g")
+    currents = parse_list(args.currents, "--current")
     params: Params = params_from_args(args)
+    check_current(params, "--current", currents)
     model = SmaModel.from_params(params.spring, params.thermal)
     runs = bench_runs(model, loads, currents, args.heat_s, args.cool_s,
                       progress_bar(f"bench-test ({len(loads) * len(currents)} runs)", args.quiet))
@@ -244,6 +239,8 @@ def run_bench_test(args: argparse.Namespace) -> int:
     outputs.write_csv(out / data, BENCH_COLUMNS,
                       data_rows(runs, args.sample_hz, args.noise_temp_c, args.noise_strain_pct, args.seed))
     summaries = [run_summary(model, r) for r in runs]
+    for s in summaries:
+        s["over_temp_limit"] = over_temp(s["peak_temp_c"], params, f"{s['current_a']:g} A, {s['load_g']:g} g")
     outputs.write_json(out / summary_json, {
         "force_law": params.spring.force_law, "kinetics": params.spring.kinetics,
         "assembly": params.thermal.assembly, "heat_s": args.heat_s, "cool_s": args.cool_s,
@@ -276,11 +273,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "several currents)", [sma_options(), output_options("out/bench")], BENCH_FILES)
     p.add_argument("--load-g", default="10", help="hanging weight(s), g, comma-separated (paper: 10, validated 20)")
     p.add_argument("--current", dest="currents", default="2,3,4", help="heater current(s), A, comma-separated")
-    p.add_argument("--heat-s", type=float, default=60.0, help="heating time, s (default 60, the gait's on-time)")
-    p.add_argument("--cool-s", type=float, default=180.0, help="cooling time after switch-off, s")
-    p.add_argument("--sample-hz", type=float, default=2.0, help="bench.csv sampling rate, Hz")
-    p.add_argument("--noise-temp-c", type=float, default=0.0, help="thermocouple noise added to bench.csv, C (1 sd)")
-    p.add_argument("--noise-strain-pct", type=float, default=0.0, help="camera strain noise added, %% (1 sd)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument("--heat-s", type=bounded("--heat-s"), default=60.0, help="heating time, s (default 60, the gait's on-time)")
+    p.add_argument("--cool-s", type=bounded("--cool-s"), default=180.0, help="cooling time after switch-off, s")
+    p.add_argument("--sample-hz", type=bounded("--sample-hz"), default=2.0, help="bench.csv sampling rate, Hz")
+    p.add_argument("--noise-temp-c", type=bounded("--noise-temp-c"), default=0.0, help="thermocouple noise added to bench.csv, C (1 sd)")
+    p.add_argument("--noise-strain-pct", type=bounded("--noise-strain-pct"), default=0.0, help="camera strain noise added, %% (1 sd)")
+    p.add_argument("--seed", type=bounded("--seed"), default=0, help="noise seed")
     p.add_argument("--config", type=Path, help="TOML file overriding any parameter (see models/params.toml)")
     p.set_defaults(func=run_bench_test)

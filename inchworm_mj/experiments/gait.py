@@ -4,14 +4,15 @@ proposed improvements (the search: :mod:`inchworm_mj.control.gait`)."""
 from __future__ import annotations
 
 import argparse
+import os
 
 from inchworm_mj import outputs, parallel
 from inchworm_mj.control.gait import VARIANT_COLUMNS, optimize_gaits, planned_simulations, simulations_in
 from inchworm_mj.control.settings import load_settings
-from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import (add_command, output_options, parallel_options, params_from_args, progress_bar,
-                                 run_options, set_option_help, written)
+from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, over_temp, parallel_options,
+                                 params_from_args, progress_bar, run_options, set_option_help, written)
 from inchworm_mj.params import ZERO_C_IN_K
+from inchworm_mj.sma.limits import check_current
 
 GAIT_FILES = ("gait.json",)
 VARIANT_FILES = ("variants.csv",)
@@ -22,13 +23,14 @@ def run_optimize(args: argparse.Namespace) -> int:
     params = params_from_args(args, cycles=args.cycles if args.cycles is not None else settings.cycles)
     max_temp_c = args.max_temp if args.max_temp is not None else params.spring.max_temp_k - ZERO_C_IN_K
     evaluations = args.evaluations if args.evaluations is not None else settings.evaluations
-    if evaluations < 1:
-        raise ConfigError(f"--evaluations: got {evaluations}; allowed: a whole number >= 1")
     base = settings.baseline
     start = (args.current if args.current is not None else base[0], args.duty if args.duty is not None else base[1],
              args.period if args.period is not None else base[2])
     variants = () if args.no_variants else settings.variants
     total = planned_simulations(settings, start, evaluations, variants)
+    check_current(params, "--current", [start[0], settings.current_bounds_a[1], settings.thermostat_current_bounds_a[1]])
+    check_run_length(args, params, total, simulated_s=params.run.cycles * settings.period_bounds_s[1],
+                     workers=args.workers or os.cpu_count() or 1)
     bar = progress_bar("optimize-gait (simulations)", args.quiet)
     done = 0
 
@@ -41,6 +43,8 @@ def run_optimize(args: argparse.Namespace) -> int:
         record, rows = optimize_gaits(params, max_temp_c, settings, start, evaluations, variants, run)
     bar(max(total, done), max(total, done))
     record["variants"] = [dict(zip(VARIANT_COLUMNS, r)) for r in rows]
+    record["over_temp_limit"] = over_temp(record["max_sma_temp_c"], params, "the best gait")
+    record["baseline"]["over_temp_limit"] = over_temp(record["baseline"]["max_sma_temp_c"], params, "the paper's gait")
     outputs.write_json(args.out / GAIT_FILES[0], record)
     if rows:
         outputs.write_csv(args.out / VARIANT_FILES[0], VARIANT_COLUMNS, rows)
@@ -85,9 +89,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "the paper's proposed improvements",
                     [run_options(omit=("--drive",)), output_options("out/gait"), parallel_options()], GAIT_FILES,
                     [("unless --no-variants", VARIANT_FILES)])
-    p.add_argument("--max-temp", type=float, metavar="C",
+    p.add_argument("--max-temp", type=bounded("--max-temp"), metavar="C",
                    help="limit on the peak SMA temperature, C (default: spring.max_temp_c, 150)")
-    p.add_argument("--evaluations", type=int, metavar="N",
+    p.add_argument("--evaluations", type=bounded("--evaluations"), metavar="N",
                    help="simulations of the main search (default: control.toml, 40)")
     p.add_argument("--no-variants", action="store_true", help="skip the design-variant table")
     for flag, text in (("--current", "starting current of the search, A (default: the paper's 4)"),

@@ -13,7 +13,8 @@ import argparse
 import numpy as np
 
 from inchworm_mj import outputs
-from inchworm_mj.options import add_command, output_options, params_from_args, progress_bar, run_options, written
+from inchworm_mj.options import (add_command, check_run_length, output_options, over_temp, params_from_args,
+                                 progress_bar, run_options, written)
 from inchworm_mj.reduced import ReducedRun, simulate_reduced
 from inchworm_mj.sim import simulate
 
@@ -55,6 +56,7 @@ def plot(t: np.ndarray, traces: dict[str, tuple[np.ndarray, np.ndarray]], heat_s
 
 def run_compare_models(args: argparse.Namespace) -> int:
     params = params_from_args(args, **({} if args.cycles else {"cycles": 1}))
+    check_run_length(args, params)
     run = params.run
     heat_s = run.duty * run.period_s
     full = simulate(params, progress=progress_bar("compare-models: MuJoCo", args.quiet))
@@ -69,9 +71,12 @@ def run_compare_models(args: argparse.Namespace) -> int:
                       np.column_stack([t, *((x - x[0]) * 1e3 for x in (*mj, *rd))]).tolist())
     plot(t, {"full MuJoCo model": mj, "two-point model (eqs. 16-19)": rd}, heat_s, args.out / figure)
     unbiased = simulate_reduced(params, push_n=0.0)
-    summary = {"cycles": run.cycles, "heat_s": heat_s, "mujoco": stages(t, *mj, heat_s),
-               "two_point": stages(t, *rd, heat_s),
-               "two_point_direction_independent_friction_net_mm": net_mm(simulate_reduced(params.replace_run(surface=params.surface.backward_both_ways()))),
+    symmetric = simulate_reduced(params.replace_run(surface=params.surface.backward_both_ways()))
+    peak_c = full.summary()["max_sma_temp_c"]
+    summary = {"cycles": run.cycles, "heat_s": heat_s, "max_sma_temp_c": peak_c,
+               "over_temp_limit": over_temp(peak_c, params, params.surface.name),
+               "mujoco": stages(t, *mj, heat_s), "two_point": stages(t, *rd, heat_s),
+               "two_point_direction_independent_friction_net_mm": net_mm(symmetric),
                "two_point_without_body_bias": stages(unbiased.t_s, unbiased.rear_x_m, unbiased.front_x_m, heat_s)}
     outputs.write_json(args.out / summary_json, summary)
     print(f"{'':<12} {'rear heat':>9} {'front heat':>10} {'rear cool':>9} {'front cool':>10} {'net mm':>7}")

@@ -10,18 +10,23 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from inchworm_mj import outputs
+from inchworm_mj.bounds import Bound
 from inchworm_mj.control.loop import CascadeController, DisplacementController, Response, track
 from inchworm_mj.control.pid import PidGains
 from inchworm_mj.control.procedure import MM, Tuning, quarter_sine_reference, response_summary, step_reference, tune
 from inchworm_mj.control.settings import ControlSettings, load_settings
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import (add_command, output_options, params_from_args, progress_bar, refuse, run_options,
-                                 set_option_help, written)
+from inchworm_mj.inputs import read_text
+from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, over_temp, params_from_args,
+                                 progress_bar, refuse, run_options, set_option_help, written)
 from inchworm_mj.params import ZERO_C_IN_K
 
 RESPONSE_COLUMNS = ("t_s", "reference_mm", "displacement_mm", "current_a", "sma_temp_c")
 PID_FILES = ("pid.json",)
+GAIN = Bound(0.0, 1e6)  # a PID gain in A and mm
 RESPONSE_FILES = ("response.csv", "response.png", "summary.json")
 
 
@@ -44,13 +49,17 @@ def tuning_record(tuning: Tuning, settings: ControlSettings) -> dict:
 
 def gains_from_file(path: Path) -> PidGains:
     """PID gains from a saved ``pid.json``."""
+    allowed = "a pid.json written by tune-pid (kp_a_per_mm, ki_a_per_mm_s, kd_a_s_per_mm: finite numbers >= 0)"
+    text = read_text(path, "--gains", allowed)
     try:
-        record = json.loads(Path(path).read_text())
-        return PidGains(kp_a_m=float(record["kp_a_per_mm"]) * MM, ki_a_ms=float(record["ki_a_per_mm_s"]) * MM,
-                        kd_a_s_m=float(record["kd_a_s_per_mm"]) * MM)
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ConfigError(f"--gains: cannot read PID gains from {str(path)!r} ({exc}); "
-                          f"allowed: a pid.json written by tune-pid") from None
+        record = json.loads(text)
+        gains = [record[k] for k in ("kp_a_per_mm", "ki_a_per_mm_s", "kd_a_s_per_mm")]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"--gains: cannot read PID gains from {str(path)!r} ({exc}); allowed: {allowed}") from None
+    if not all(GAIN.holds(g) for g in gains):
+        raise ConfigError(f"--gains: {str(path)!r} holds gains {gains}; allowed: {allowed}")
+    kp, ki, kd = (float(g) * MM for g in gains)
+    return PidGains(kp_a_m=kp, ki_a_ms=ki, kd_a_s_m=kd)
 
 
 def write_response(out: Path, resp: Response, title: str) -> None:
@@ -89,8 +98,11 @@ def run_tune(args: argparse.Namespace) -> int:
     refuse(args, ("--duty", "--period", "--cycles"), "by tune-pid (the controller sets the current)")
     params = params_from_args(args)
     settings = load_settings()
+    check_run_length(args, params, simulated_s=settings.tuning.identify_horizon_s)
     tuning = tune(params, settings, progress_bar("tune-pid (open-loop step)", args.quiet))
     record = tuning_record(tuning, settings)
+    record["over_temp_limit"] = over_temp(float(np.max(tuning.step.sma_temp_k)) - ZERO_C_IN_K, params,
+                                          "the open-loop step")
     outputs.write_json(args.out / PID_FILES[0], record)
     print(f"plant: {record['plant']['gain_mm_per_a']:.3f} mm/A, tau {record['plant']['time_constant_s']:.2f} s, "
           f"dead time {record['plant']['dead_time_s']:.2f} s; critical gain {record['critical_gain_a_per_mm']:.4f} A/mm, "
@@ -126,8 +138,8 @@ def run_response(args: argparse.Namespace) -> int:
         reference, rise_s = step_reference(amplitude_mm / MM), 0.0
         label = f"step {amplitude_mm:g} mm"
     horizon_s = args.horizon if args.horizon is not None else rise_s + settings.response.hold_s
-    if not horizon_s > 0:
-        raise ConfigError(f"--horizon: got {horizon_s:g}; allowed: s > 0")
+    tunes = not (args.open_loop or args.gains is not None or settings.pid.mode == "temperature")
+    check_run_length(args, params, 1, simulated_s=horizon_s + tunes * settings.tuning.identify_horizon_s)
     if args.open_loop:
         controller = None
         summary["step_current_a"] = params.run.current_a
@@ -158,6 +170,7 @@ def run_response(args: argparse.Namespace) -> int:
     resp = track(params, reference, horizon_s, settings.pid.control_period_s, controller,
                  progress_bar(f"response ({summary['loop']} loop)", args.quiet))
     summary.update(surface=params.surface.name, horizon_s=horizon_s, **response_summary(resp, params, settings))
+    summary["over_temp_limit"] = over_temp(summary["max_sma_temp_c"], params, params.surface.name)
     write_response(args.out, resp, label)
     outputs.write_json(args.out / RESPONSE_FILES[2], summary)
     print(f"{label}: rise {_fmt(summary['rise_time_s'], 's')}, overshoot {summary['overshoot_pct']:.1f} %, "
@@ -178,8 +191,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                     [run_options(omit=("--drive",)), output_options("out/response")], RESPONSE_FILES,
                     [("unless --gains, --open-loop or --mode temperature", PID_FILES)])
     ref = p.add_mutually_exclusive_group()
-    ref.add_argument("--step", type=float, metavar="MM", help="step reference, mm (default: 5, the paper's target)")
-    ref.add_argument("--sine", type=float, metavar="AMPLITUDE_MM",
+    ref.add_argument("--step", type=bounded("--step"), metavar="MM", help="step reference, mm (default: 5, the paper's target)")
+    ref.add_argument("--sine", type=bounded("--sine"), metavar="AMPLITUDE_MM",
                      help="quarter-period sine reference A sin(2 pi t / PERIOD) up to A, then held, mm")
     p.add_argument("--open-loop", action="store_true",
                    help="the plant's open-loop step: --current switched on at t = 0 and held, compared with --step")
@@ -187,7 +200,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="actuator: continuous current, on/off relay time-proportioning, or cascaded: the PID sets a "
                         "temperature setpoint that an inner loop on the sensed temperature tracks (default: control.toml)")
     p.add_argument("--gains", type=Path, help="pid.json from tune-pid (default: tune now and save DIR/pid.json)")
-    p.add_argument("--horizon", type=float, metavar="S",
+    p.add_argument("--horizon", type=bounded("--horizon"), metavar="S",
                    help="simulated time, s (default: rise of the reference + 180 s hold, control.toml)")
     set_option_help(p, "--period", "period of the sine reference, s (with --sine; default: run.period_s, 240); "
                              "elsewhere --period is the drive period")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Callable
@@ -13,7 +12,8 @@ from typing import Callable
 from inchworm_mj import outputs
 from inchworm_mj.config import surface_names
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import add_command, output_options, params_from_args, progress_bar, run_options, written
+from inchworm_mj.options import (add_command, check_run_length, output_options, over_temp, params_from_args,
+                                 progress_bar, run_options, written)
 from inchworm_mj.params import ZERO_C_IN_K, Params
 from inchworm_mj.recording import Result
 from inchworm_mj.sim import simulate
@@ -27,33 +27,21 @@ COMPARE_FILES = ("surfaces.csv", "displacement.png")
 
 def run_simulate(args: argparse.Namespace) -> int:
     params = params_from_args(args)
+    check_run_length(args, params)
     result = simulate(params, progress=progress_bar(f"simulate {params.surface.name}", args.quiet))
     s = write_run(args.out, result)
     plot_trajectory(result, args.out / SIMULATE_FILES[2])
-    warn_over_temp(s, params)
     print(f"{s['surface']}: {s['displacement_mm_per_cycle']:.2f} mm/cycle, {s['speed_mm_s']:.4f} mm/s, "
           f"peak SMA {s['max_sma_temp_c']:.1f} C, real-time factor {s['realtime_factor']:.0f}")
     print(written(args.out, SIMULATE_FILES))
     return 0
 
 
-def over_temp_limit(summary: dict, params: Params) -> bool:
-    """Whether the spring passed its temperature limit, ``spring.max_temp_c``, in the run of this summary."""
-    return summary["max_sma_temp_c"] > params.spring.max_temp_k - ZERO_C_IN_K
-
-
-def warn_over_temp(summary: dict, params: Params) -> None:
-    """A warning on stderr when the spring passed ``spring.max_temp_c``, naming the peak and the limit."""
-    if over_temp_limit(summary, params):
-        print(f"inchworm-mj: warning: {summary['surface']}: the spring peaked at {summary['max_sma_temp_c']:.1f} C, "
-              f"above its limit spring.max_temp_c = {params.spring.max_temp_k - ZERO_C_IN_K:g} C", file=sys.stderr)
-
-
 def write_run(out: Path, result: Result) -> dict:
-    """The trajectory and the summary (with ``over_temp_limit``), the first two of :data:`SIMULATE_FILES`;
-    returns the summary."""
+    """The trajectory and the summary (with ``over_temp_limit``, warned about on stderr), the first two of
+    :data:`SIMULATE_FILES`; returns the summary."""
     summary = result.summary()
-    summary["over_temp_limit"] = over_temp_limit(summary, result.params)
+    summary["over_temp_limit"] = over_temp(summary["max_sma_temp_c"], result.params, summary["surface"])
     trajectory, summary_json = SIMULATE_FILES[:2]
     outputs.write_trajectory(out / trajectory, result)
     outputs.write_json(out / summary_json, summary)
@@ -142,10 +130,11 @@ def run_compare(args: argparse.Namespace) -> int:
         raise ConfigError("--surfaces: cannot be combined with --surface; allowed: one of them")
     names = [args.surface] if args.surface else parse_surface_list(args.surfaces or DEFAULT_SURFACES, args.surface_file)
     params_list = [params_from_args(args, surface=n) for n in names]
+    check_run_length(args, params_list[0], len(names), workers=min(len(names), os.cpu_count() or 1))
     results = compare(params_list, progress=progress_bar(f"compare-surfaces ({len(names)} runs)", args.quiet))
     summaries = [r.summary() for r in results]
     for s, p in zip(summaries, params_list):
-        warn_over_temp(s, p)
+        over_temp(s["max_sma_temp_c"], p, s["surface"])
     rows = [[s[c] for c in SURFACE_COLUMNS] for s in summaries]
     table, figure = COMPARE_FILES
     outputs.write_csv(args.out / table, SURFACE_COLUMNS, rows)

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from inchworm_mj import outputs, parallel, tribometer
-from inchworm_mj.errors import ConfigError
 from inchworm_mj.fit import friction, sweep
-from inchworm_mj.options import (add_command, model_options, output_options, parallel_options, params_from_args,
-                                 parse_bounds, parse_range, positive_int, progress_bar, run_options, written)
+from inchworm_mj.options import (add_command, bounded, check_run_length, model_options, output_options, over_temp,
+                                 parallel_options, params_from_args, parse_bounds, parse_range, progress_bar,
+                                 run_options, written)
 from inchworm_mj.params import Params
 
 TRIBOMETER_COLUMNS = ("direction", "normal_n", "kinetic_mu_configured", "mu_sliding_reference", "breakaway_force_n",
@@ -118,13 +119,12 @@ def _logger(quiet: bool):
 
 
 def run_tune(args: argparse.Namespace) -> int:
-    if args.target_displacement is not None and not args.target_displacement > 0:
-        raise ConfigError(f"--target-displacement: got {args.target_displacement:g}; allowed: mm per cycle > 0")
     measured = friction.read_trace(args.trajectory) if args.trajectory else None
     params = params_from_args(args)
     if measured is not None and args.cycles is None:
         params = params.replace_run(cycles=friction.cycles_for(measured, params.run.period_s))
     name = params.surface.name
+    check_run_length(args, params, args.grid ** 2 + friction.REFINE_SIMULATIONS, workers=_workers(args))
     defaults = (None, None) if args.forward_bounds and args.backward_bounds else friction.default_bounds(params)
     bounds = (parse_bounds(args.forward_bounds, "--forward-bounds", defaults[0]),
               parse_bounds(args.backward_bounds, "--backward-bounds", defaults[1]))
@@ -142,6 +142,7 @@ def run_tune(args: argparse.Namespace) -> int:
             result = friction.fit_trace(params, measured, bounds, run_many, args.grid, log)
             what = f"the trace {args.trajectory}"
             extra = {"trajectory": str(args.trajectory), "residual_kind": "RMS of both feet's displacement"}
+    extra["over_temp_limit"] = over_temp(result.output.get("max_sma_temp_c", -math.inf), params, name)
     run = params.run
     source = (f"forward/backward fitted by tune-friction to {what} ({run.current_a:g} A, duty {run.duty:g}, "
               f"period {run.period_s:g} s, {run.cycles} cycle(s)); residual {result.residual_mm:.4g} mm; "
@@ -195,12 +196,19 @@ def _intervals(result: friction.FitResult) -> str:
     return line + (f"; backward with forward known: +-{given:.4f}" if given is not None else "")
 
 
+def _workers(args: argparse.Namespace) -> int:
+    """The workers a command's simulations run on: ``--workers``, or the local cores (an outside scheduler's are
+    not known here: counted as the local cores)."""
+    return args.workers or os.cpu_count() or 1
+
+
 # -- sweep-friction ----------------------------------------------------------------------
 def run_sweep(args: argparse.Namespace) -> int:
     forward = parse_range(args.forward, "--forward")
     backward = parse_range(args.backward, "--backward")
     params = params_from_args(args)
     n = len(forward) * len(backward)
+    check_run_length(args, params, n, workers=_workers(args))
     progress = progress_bar(f"sweep-friction ({n} simulations)", args.quiet)
     done = 0
 
@@ -212,6 +220,8 @@ def run_sweep(args: argparse.Namespace) -> int:
     with parallel.task_runner(args.scheduler, args.workers, tick) as run:
         workers = run.workers
         result = sweep.sweep(params, forward, backward, sweep.crawl_many(run))
+    peaks = [r["max_sma_temp_c"] for r in result.rows if not r["error"]]
+    over_temp(max(peaks, default=-math.inf), params, f"{params.surface.name} (the hottest of the sweep)")
     table, figure = SWEEP_FILES
     sweep.write_sweep_csv(args.out / table, result)
     sweep.plot_heatmap(args.out / figure, result, params)
@@ -232,7 +242,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     [run_options(), output_options("out/tune-friction"), parallel_options()], friction.FIT_FILES,
                     [("with --trajectory", TRACE_FILES)])
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--target-displacement", type=float, metavar="MM", help="measured displacement per cycle, mm")
+    what.add_argument("--target-displacement", type=bounded("--target-displacement"), metavar="MM", help="measured displacement per cycle, mm")
     what.add_argument("--trajectory", type=Path, metavar="CSV",
                       help="measured trace, columns t_s, rear_x_mm, front_x_mm (t = 0 at heater switch-on); "
                            "--cycles defaults to the periods it covers")
@@ -242,7 +252,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backward-bounds", metavar="LO:HI", help="bounds of the backward coefficient (default: from the "
                                                               "forward default up to 1 + the top of the max_anisotropy "
                                                               "band times it)")
-    p.add_argument("--grid", type=positive_int, default=friction.GRID,
+    p.add_argument("--grid", type=bounded("--grid"), default=friction.GRID,
                    help=f"points per coefficient of the starting grid (default: {friction.GRID})")
     p.set_defaults(func=run_tune)
 

@@ -29,7 +29,6 @@ a fit returns the best point it simulated.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import math
@@ -40,9 +39,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from inchworm_mj import outputs
+from inchworm_mj import bounds, outputs
 from inchworm_mj.errors import ConfigError, SimulationError
 from inchworm_mj.friction import BACKWARD, FORWARD
+from inchworm_mj.inputs import read_columns
 from inchworm_mj.params import FootFriction, Params, Surface, load_bands
 from inchworm_mj.sim import simulate
 
@@ -191,6 +191,7 @@ def walk_edge(values: Sequence[float], costs: Sequence[float], limit: float, bou
 
 
 PROFILE_POINTS = 3  # points on each side of the best, towards each bound, where the trace hardly depends on one
+REFINE_SIMULATIONS = 3 * MAX_ITERATIONS + 4 * PROFILE_POINTS  # the most a fit simulates beyond its starting grid
 
 
 class Evaluations:
@@ -325,21 +326,11 @@ class Trace:
 
 def read_trace(path: Path | str, flag: str = "--trajectory") -> Trace:
     """Read ``t_s, rear_x_mm, front_x_mm`` (more columns are ignored)."""
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except FileNotFoundError:
-        raise ConfigError(f"{flag}: file {str(path)!r} not found") from None
-    missing = [c for c in TRACE_COLUMNS if not rows or c not in rows[0]]
-    if missing:
-        raise ConfigError(f"{flag}: {path} lacks column(s) {', '.join(missing)}; allowed: a CSV with columns "
-                          f"{', '.join(TRACE_COLUMNS)} and at least 2 rows")
-    try:
-        t, rear, front = (np.array([float(r[c]) for r in rows]) for c in TRACE_COLUMNS)
-    except ValueError as exc:
-        raise ConfigError(f"{flag}: {path} has a value that is not a number ({exc})") from None
-    if len(t) < 2 or not np.all(np.diff(t) > 0) or t[0] < 0 or not np.all(np.isfinite(np.r_[rear, front])):
-        raise ConfigError(f"{flag}: {path}: allowed: at least 2 rows, t_s >= 0 and increasing, finite positions")
+    columns = read_columns(path, flag, TRACE_COLUMNS, min_rows=2)
+    t, rear, front = (columns[c] for c in TRACE_COLUMNS)
+    if not np.all(np.diff(t) > 0) or t[0] < 0 or t[-1] > bounds.DAY_S * bounds.PARAMS["run.cycles"].high:
+        raise ConfigError(f"{flag}: {str(path)!r}: t_s from {t[0]:g} to {t[-1]:g} s; allowed: t_s >= 0 and "
+                          f"increasing, within the longest run")
     return Trace(t, rear * 1e-3, front * 1e-3)
 
 

@@ -27,9 +27,11 @@ from typing import Callable
 
 import numpy as np
 
-from inchworm_mj import outputs
+from inchworm_mj import bounds, outputs
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import add_command, output_options, params_from_args, progress_bar, sma_options, written
+from inchworm_mj.inputs import read_columns
+from inchworm_mj.options import (add_command, output_options, params_from_args, progress_bar, refuse, sma_options,
+                                 written)
 from inchworm_mj.params import ZERO_C_IN_K, Params, SpringParams
 from inchworm_mj.sma import force as force_law
 from inchworm_mj.sma import kinetics
@@ -70,22 +72,8 @@ class BenchData:
 
 def read_bench_csv(path: Path) -> BenchData:
     """Read bench data; ConfigError (one line) if the file or a column is missing or not numeric."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            header = fh.readline().strip().split(",")
-    except FileNotFoundError:
-        raise ConfigError(f"DATA: file {str(path)!r} not found") from None
-    missing = [c for c in BENCH_COLUMNS if c not in header]
-    if missing:
-        raise ConfigError(f"DATA: {path} lacks column(s) {', '.join(missing)}; "
-                          f"allowed: a CSV with {', '.join(BENCH_COLUMNS)}")
-    try:
-        table = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(c) for c in BENCH_COLUMNS], ndmin=2)
-    except ValueError as exc:
-        raise ConfigError(f"DATA: {path} has a non-numeric value ({exc}); allowed: numbers only") from None
-    if table.shape[0] < 10 or not np.all(np.isfinite(table)):
-        raise ConfigError(f"DATA: {path} has {table.shape[0]} rows or non-finite values; allowed: >= 10 finite rows")
-    t, temp_c, strain, load = table.T
+    columns = read_columns(path, "DATA", BENCH_COLUMNS, min_rows=10)
+    t, temp_c, strain, load = (columns[c] for c in BENCH_COLUMNS)
     if np.any(load <= 0):
         raise ConfigError(f"DATA: {path} column load_n has values <= 0; allowed: a hanging load > 0 N")
     new_run = np.concatenate([[False], (np.diff(t) <= 0) | (np.diff(load) != 0)])
@@ -182,6 +170,16 @@ def spring_prediction(data: BenchData, model: SmaModel) -> np.ndarray:
     return out
 
 
+def _search_box() -> tuple[list[float], list[float]]:
+    """Bounds of the fit variables: the moduli and the transformation band inside what the parameters accept
+    (:data:`inchworm_mj.bounds.PARAMS`), each band at most 100 K wide, so that its far end stays inside too."""
+    g, t = bounds.PARAMS["spring.shear_modulus_austenite_pa"], bounds.PARAMS["spring.austenite_start_k"]
+    widest = 100.0
+    t_low, t_high = t.low - ZERO_C_IN_K, t.high - ZERO_C_IN_K - widest
+    return ([g.low * 1e-9, g.low * 1e-9, 0.1, t_low, MIN_BAND_K, t_low, MIN_BAND_K],
+            [g.high * 1e-9, g.high * 1e-9, 100.0, t_high, widest, t_high, widest])
+
+
 def fit_spring(data: BenchData, params: Params, mask: np.ndarray,
                progress: Callable[[float, float], None] | None = None) -> FitResult:
     """Spring-law parameters from the strain they predict, starting from the configured values."""
@@ -190,8 +188,7 @@ def fit_spring(data: BenchData, params: Params, mask: np.ndarray,
                    s.martensite_set_m * 1e3, s.austenite_start_k - ZERO_C_IN_K,
                    s.austenite_finish_k - s.austenite_start_k, s.martensite_finish_k - ZERO_C_IN_K,
                    s.martensite_start_k - s.martensite_finish_k])
-    lower = [0.1, 0.1, 0.1, -50.0, MIN_BAND_K, -50.0, MIN_BAND_K]
-    upper = [200.0, 200.0, 100.0, 300.0, 100.0, 300.0, 100.0]
+    lower, upper = _search_box()
     calls = [0]
 
     def residual(x: np.ndarray) -> np.ndarray:
@@ -262,6 +259,8 @@ def plot_fit(data: BenchData, predicted: np.ndarray, mask: np.ndarray, result: F
 
 
 def run_fit(args: argparse.Namespace) -> int:
+    if args.model == "paper":
+        refuse(args, ("--kinetics",), "with --model paper (eq. 7 has no phase kinetics)")
     data = read_bench_csv(args.data)
     params = params_from_args(args)
     mask = data.branch_mask(args.branch)
@@ -287,7 +286,7 @@ def run_fit(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "fit-sma", "fit eq. 7 or the spring law to bench data (t_s, temp_c, strain_pct, load_n)",
-                    [sma_options(omit=("--force-law",)), output_options("out/fit")], FIT_SMA_FILES)
+                    [sma_options(omit=("--force-law", "--assembly")), output_options("out/fit")], FIT_SMA_FILES)
     p.add_argument("data", type=Path, metavar="DATA.csv",
                    help="bench data, e.g. inchworm_mj/data/bench_synthetic_spring.csv (synthetic)")
     p.add_argument("--model", choices=MODELS, default="paper", help="paper: eq. 7 coefficients; spring: spring law")

@@ -9,7 +9,9 @@ loss also stops being numerically stable: ``--current 1e9`` overflowed).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
 
 from inchworm_mj.errors import ConfigError
 from inchworm_mj.params import ZERO_C_IN_K, Params
@@ -41,10 +43,16 @@ def max_current_a(model: SmaModel) -> float:
     return math.sqrt(steady_heat_loss_w(model, NITI_MELTING_K) / model.resistance(0.0))
 
 
-def check_current(params: Params, field: str) -> None:
-    """Refuse (:class:`ConfigError` naming ``field``) a drive current above :func:`max_current_a`."""
-    limit = max_current_a(SmaModel.from_params(params.spring, params.thermal))
-    if not params.run.current_a <= limit:
-        raise ConfigError(f"{field}: got {params.run.current_a:g} A; allowed: 0 to {limit:.1f} A (above it the "
-                          f"wire's steady-state temperature passes NiTi's melting point, "
-                          f"{NITI_MELTING_K - ZERO_C_IN_K:.0f} C)")
+def check_current(params: Params, field: str, currents: Sequence[float] | None = None,
+                  assemblies: Sequence[str] | None = None) -> None:
+    """Refuse (:class:`ConfigError` naming ``field``) any of ``currents`` (default: the run's) above
+    :func:`max_current_a` of the spring in any of ``assemblies`` (default: the run's)."""
+    for assembly in assemblies or (params.thermal.assembly,):
+        thermal_params = dataclasses.replace(params.thermal, assembly=assembly)
+        limit = max_current_a(SmaModel.from_params(params.spring, thermal_params))
+        for current in currents if currents is not None else (params.run.current_a,):
+            if not current <= limit:
+                where = f" (the {assembly} spring)" if assemblies else ""
+                raise ConfigError(f"{field}: got {current:g} A; allowed: 0 to {limit:.1f} A{where}: above it the "
+                                  f"wire's steady-state temperature passes NiTi's melting point, "
+                                  f"{NITI_MELTING_K - ZERO_C_IN_K:.0f} C")

@@ -18,7 +18,7 @@ import numpy as np
 
 from inchworm_mj import outputs
 from inchworm_mj.errors import ConfigError
-from inchworm_mj.options import add_command, output_options, progress_bar, written
+from inchworm_mj.options import add_command, bounded, output_options, progress_bar, written
 from inchworm_mj.tracking import markers
 from inchworm_mj.tracking.markers import FEET
 
@@ -125,13 +125,6 @@ def run_track(args: argparse.Namespace) -> int:
     from inchworm_mj.tracking import trace
     from inchworm_mj.tracking.video import Video
 
-    for flag, value in (("--marker-mm", args.marker_mm), ("--marker-height-mm", args.marker_height_mm)):
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"{flag}: got {value!r}; allowed: millimetres > 0")
-    if not (math.isfinite(args.speedup) and args.speedup > 0):
-        raise ConfigError(f"--speedup: got {args.speedup!r}; allowed: a number > 0")
-    if not (math.isfinite(args.switch_on) and args.switch_on >= 0):
-        raise ConfigError(f"--switch-on: got {args.switch_on!r}; allowed: seconds >= 0")
     scale = (trace.given_scale(args.scale_px_per_mm) if args.scale_px_per_mm is not None
              else trace.parse_ruler(args.ruler) if args.ruler is not None else None)
     side_m, height_m = args.marker_mm * 1e-3, args.marker_height_mm * 1e-3
@@ -160,19 +153,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "track", "find the feet's ArUco markers in a video and write their trace",
                     [output_options("out/track")], FILES)
     p.add_argument("video", type=Path, metavar="VIDEO", help="the video (MP4, AVI, MOV, ...), side view of the feet")
-    p.add_argument("--speedup", type=float, default=1.0,
+    p.add_argument("--speedup", type=bounded("--speedup"), default=1.0,
                    help="seconds of the experiment per second of video (time-lapse footage; default 1)")
-    p.add_argument("--fps", type=float, help="video frames per second (default: the file's)")
-    p.add_argument("--switch-on", type=float, default=0.0, metavar="S",
+    p.add_argument("--fps", type=bounded("--fps"), help="video frames per second (default: the file's)")
+    p.add_argument("--switch-on", type=bounded("--switch-on"), default=0.0, metavar="S",
                    help="video time (s) at which the heater switches on: t_s = 0 there, earlier frames are left "
                         "out (default 0)")
-    p.add_argument("--marker-mm", type=float, default=markers.SIDE_M * 1e3,
+    p.add_argument("--marker-mm", type=bounded("--marker-mm"), default=markers.SIDE_M * 1e3,
                    help=f"marker side, black edge to black edge, mm (default {markers.SIDE_M * 1e3:g})")
-    p.add_argument("--marker-height-mm", type=float, default=markers.HEIGHT_M * 1e3,
+    p.add_argument("--marker-height-mm", type=bounded("--marker-height-mm"), default=markers.HEIGHT_M * 1e3,
                    help="height of the markers' centres above the soles, mm (default "
                         f"{markers.HEIGHT_M * 1e3:g}: the middle of a 10 mm foot's side)")
     scale = p.add_mutually_exclusive_group()
-    scale.add_argument("--scale-px-per-mm", type=float, metavar="S",
+    scale.add_argument("--scale-px-per-mm", type=bounded("--scale-px-per-mm"), metavar="S",
                        help="pixels per millimetre in the markers' plane (default: from the markers' size)")
     scale.add_argument("--ruler", metavar="X1,X2,MM",
                        help="two ruler marks' x in the frame (px) and their distance (mm), the ruler in the "

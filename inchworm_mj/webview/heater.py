@@ -38,7 +38,8 @@ def drive_params(args: argparse.Namespace, settings: DriveSettings) -> Params:
     ``--duty`` and ``--period`` (ConfigError naming the flag)."""
     from inchworm_mj.options import params_from_args
 
-    flags = {"drive": settings.mode, "current": settings.current_a, "duty": settings.duty, "period": settings.period_s}
+    duty = settings.duty if settings.mode == "square" else None  # the thermostat decides how long it heats
+    flags = {"drive": settings.mode, "current": settings.current_a, "duty": duty, "period": settings.period_s}
     params = params_from_args(argparse.Namespace(**(vars(args) | flags)))
     make_drive(params)  # the thermostat checks its setpoints here
     return params

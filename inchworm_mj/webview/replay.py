@@ -9,7 +9,6 @@ frame is one recorded row: the SMA state and the heater current as recorded, the
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from inchworm_mj.build import build_model
 from inchworm_mj.errors import ConfigError
+from inchworm_mj.inputs import read_columns, read_text
 from inchworm_mj.outputs import TRAJECTORY_COLUMNS
 from inchworm_mj.webview.heater import DriveSettings, current_limit_a
 from inchworm_mj.webview.pose import ArchFit
@@ -28,15 +28,11 @@ _ALLOWED = "allowed: a folder written by `inchworm-mj simulate`"
 
 def read_trajectory(path: Path) -> np.ndarray:
     """``trajectory.csv`` back in SI units: rows in the column order of :data:`COLUMNS` (ConfigError if unreadable)."""
-    try:
-        with open(path, newline="") as f:
-            table = list(csv.reader(f))
-        header, body = table[0], np.array(table[1:], dtype=float).reshape(-1, len(table[0]))
-        rows = np.empty((len(body), len(COLUMNS)))
-        for name, src, scale, offset in TRAJECTORY_COLUMNS:
-            rows[:, COLUMNS.index(src)] = (body[:, header.index(name)] - offset) / scale
-    except (OSError, IndexError, ValueError) as exc:
-        raise ConfigError(f"--replay: cannot read {path} ({type(exc).__name__}: {exc}); {_ALLOWED}") from None
+    names = tuple(c[0] for c in TRAJECTORY_COLUMNS)
+    columns = read_columns(path, "--replay", names, min_rows=2)
+    rows = np.empty((len(columns[names[0]]), len(COLUMNS)))
+    for name, src, scale, offset in TRAJECTORY_COLUMNS:
+        rows[:, COLUMNS.index(src)] = (columns[name] - offset) / scale
     if len(rows) < 2 or not np.all(np.diff(rows[:, 0]) > 0):
         raise ConfigError(f"--replay: {path} has fewer than 2 rows or times that do not increase; {_ALLOWED}")
     return rows
@@ -47,9 +43,10 @@ def run_summary(directory: Path) -> dict:
     path = directory / "summary.json"
     if not path.exists():
         return {}
+    text = read_text(path, "--replay", _ALLOWED.removeprefix("allowed: "))
     try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
+        return json.loads(text)
+    except ValueError as exc:
         raise ConfigError(f"--replay: cannot read {path} ({exc}); {_ALLOWED}") from None
 
 
