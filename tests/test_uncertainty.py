@@ -15,8 +15,9 @@ from inchworm_mj.assets import model_file
 from inchworm_mj.cli import main
 from inchworm_mj.config import load_params
 from inchworm_mj.errors import ConfigError
+from inchworm_mj.inputs import read_toml
 from inchworm_mj.parallel import task_runner
-from inchworm_mj.params import Band, load_bands, read_toml
+from inchworm_mj.params import Band, load_bands
 from inchworm_mj.uncertainty import analysis, study
 from inchworm_mj.uncertainty.inputs import Input, check_band, choose, unread
 
@@ -201,6 +202,26 @@ def test_bands_outside_an_inputs_limits_are_refused_in_one_line(tmp_path, capsys
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and field in err
     assert not (tmp_path / "never").exists()
+
+
+def test_a_run_that_would_take_hours_is_refused_up_front(tmp_path, capsys) -> None:
+    """160 samples x 3 surfaces of a day's period: refused before anything is written, unless --allow-long."""
+    out = tmp_path / "never"
+    assert main(["uncertainty", "--period", "86400", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("inchworm-mj: error: uncertainty: would take") and \
+        "--allow-long" in err
+    assert not out.exists()
+
+
+def test_an_out_that_is_a_file_is_refused_in_one_line(tmp_path, capsys) -> None:
+    blocker = tmp_path / "blocker"
+    blocker.write_text("keep me\n")
+    assert main(["uncertainty", "--inputs", "sole.rate_per_decade", "--samples", "4", *DRIVE, "--out",
+                 str(blocker)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--out:" in err and "is a file" in err
+    assert blocker.read_text() == "keep me\n"
 
 
 def test_an_input_set_by_the_config_is_held(base, tables) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -14,13 +15,14 @@ from inchworm_mj import outputs, parallel
 from inchworm_mj.assets import model_file
 from inchworm_mj.errors import ConfigError
 from inchworm_mj.experiments.surfaces import DEFAULT_SURFACES, parse_surface_list
-from inchworm_mj.options import (add_command, output_options, parallel_options, params_from_args, positive_int,
-                                 progress_bar, run_options, set_option_help, written)
-from inchworm_mj.params import load_bands, read_toml
+from inchworm_mj.inputs import read_toml
+from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, parallel_options,
+                                 params_from_args, progress_bar, run_options, set_option_help, written)
+from inchworm_mj.params import load_bands
 from inchworm_mj.uncertainty import analysis, study
 
-FILES = (study.SAMPLES, study.DESIGN, "crawl_intervals.csv", "ordering.csv", "sensitivity.csv", "sensitivity.png",
-         "crawl.png")
+RESULTS = ("crawl_intervals.csv", "ordering.csv", "sensitivity.csv", "sensitivity.png", "crawl.png")
+FILES = (study.SAMPLES, study.DESIGN, *RESULTS)
 DEFAULT_SAMPLES = 160  # Morris: 4 trajectories over the 39 inputs the paper's drive reads (benchmarks/bench_uncertainty.py)
 DEFAULT_CYCLES = 1  # the first cycle from a straight body, as docs/calibration.md's one-at-a-time table
 TOP_BARS = 12  # inputs per panel of sensitivity.png
@@ -29,25 +31,37 @@ TOP_BARS = 12  # inputs per panel of sensitivity.png
 def bands_for(args: argparse.Namespace) -> dict:
     """The shipped bands (their surfaces' only for the shipped surfaces) with ``--bands``' over them."""
     bands = {k: b for k, b in load_bands().items() if not (args.surface_file and k.startswith("surfaces."))}
-    return bands | (load_bands(args.bands) if args.bands else {})
+    return bands | (load_bands(args.bands, "--bands") if args.bands else {})
 
 
 def set_by_config(config: Path | None) -> list[str]:
     """The ``section.key`` names that a ``--config`` file sets."""
-    tables = read_toml(config) if config else {}
+    tables = read_toml(config, "--config") if config else {}
     return [f"{s}.{k}" for s, t in tables.items() if isinstance(t, dict) for k in t]
 
 
+def check_out(out: Path) -> None:
+    """``--out`` made as a folder, or ConfigError (one line) when it cannot be: the command writes its log there as
+    it goes, not through a stage (:func:`inchworm_mj.outputs.staged`)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {str(out)!r} is a file; allowed: a folder (it is made if missing)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out: cannot make {str(out)!r} ({exc.strerror or exc}); allowed: a folder this user "
+                          f"can write") from None
+
+
 def run_uncertainty(args: argparse.Namespace) -> int:
-    if args.seed < 0:
-        raise ConfigError(f"--seed: got {args.seed}; allowed: a whole number >= 0")
     names = parse_surface_list(args.surfaces or DEFAULT_SURFACES, args.surface_file)
     base = params_from_args(args, surface=names[0], cycles=args.cycles or DEFAULT_CYCLES)
-    tables = read_toml(args.surface_file or model_file("surfaces.toml"))
+    tables = read_toml(args.surface_file or model_file("surfaces.toml"), "--surface-file")
     prefixes = [s.strip() for s in args.inputs.split(",") if s.strip()] if args.inputs else None
     p = study.plan(base, tables, names, bands_for(args), args.method, args.samples, args.seed,
                    set_by_config(args.config), prefixes)
     rows = len(p.design.x)
+    check_run_length(args, base, rows * len(names), workers=args.workers or os.cpu_count() or 1)
+    check_out(args.out)
     progress = progress_bar(f"uncertainty ({rows} samples x {len(names)} surfaces)", args.quiet)
     start = time.perf_counter()
     logged, simulated = study.run(p, args.out, lambda done: parallel.task_runner(args.scheduler, args.workers, done),
@@ -84,8 +98,14 @@ def _interval(r: dict, output: str) -> str:
 
 
 def write_results(out: Path, p: study.Plan, f: study.Findings) -> None:
-    """crawl_intervals.csv, ordering.csv, sensitivity.csv and the two figures."""
-    intervals, ordering, sensitivity, bars, crawl = FILES[2:]
+    """crawl_intervals.csv, ordering.csv, sensitivity.csv and the two figures, which appear together (staged: an
+    error or Ctrl-C while they are written leaves the earlier set, or none)."""
+    with outputs.staged(out, RESULTS):
+        _write_results(out, p, f)
+
+
+def _write_results(out: Path, p: study.Plan, f: study.Findings) -> None:
+    intervals, ordering, sensitivity, bars, crawl = RESULTS
     outputs.write_csv(out / intervals, list(f.intervals[0]), [list(r.values()) for r in f.intervals])
     outputs.write_csv(out / ordering, ("order", "samples", "probability"),
                       ([" > ".join(o), c, c / f.ordered if f.ordered else math.nan] for o, c in f.orders))
@@ -169,17 +189,18 @@ def plot_crawl(path: Path, p: study.Plan, f: study.Findings) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "uncertainty", "crawl on the surfaces over the inputs' sourced bands: intervals, the "
                     "surfaces' order and which inputs decide it (Morris or Sobol', SALib)",
-                    [run_options(omit=("--surface",)), output_options("out/uncertainty"), parallel_options()], FILES)
+                    [run_options(omit=("--surface",)), output_options("out/uncertainty"), parallel_options()], FILES,
+                    staged=False)  # samples.csv grows as samples finish, so a stopped run resumes
     set_option_help(p, "--cycles", f"drive periods per simulation (default {DEFAULT_CYCLES}: the first cycle from a "
                                    f"straight body)")
     p.add_argument("--surfaces", help=f"comma-separated surface names (default: {DEFAULT_SURFACES})")
     p.add_argument("--method", choices=analysis.METHODS, default="morris",
                    help="Morris screening (default) or Sobol' first and total indices")
-    p.add_argument("--samples", type=positive_int, default=DEFAULT_SAMPLES,
+    p.add_argument("--samples", type=bounded("--samples"), default=DEFAULT_SAMPLES,
                    help=f"parameter sets to simulate, each on every surface (default {DEFAULT_SAMPLES}); the design "
                         f"takes as many Morris trajectories (inputs + 1 sets each) or Sobol' base points (inputs + 2 "
                         f"each, a power of 2) as fit")
-    p.add_argument("--seed", type=int, default=0, help="seed of the design and of the confidence bootstrap (default 0)")
+    p.add_argument("--seed", type=bounded("--seed"), default=0, help="seed of the design and of the confidence bootstrap (default 0)")
     p.add_argument("--inputs", metavar="PREFIXES", help="sample only the bands whose keys start with one of these "
                    "comma-separated prefixes (e.g. sole.,surfaces.wood.); the others are held")
     p.add_argument("--bands", type=Path, metavar="TOML", help="bands of your own over the shipped models/bands.toml "

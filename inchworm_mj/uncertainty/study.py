@@ -153,7 +153,7 @@ def read_log(path: Path, header: Sequence[str]) -> dict[int, dict[str, str]]:
     text = path.read_text()
     if not text.endswith("\n"):
         text = text[:text.rfind("\n") + 1]
-        path.write_text(text)
+        outputs.atomic_write_bytes(path, text.encode())
     reader = csv.DictReader(text.splitlines())
     if reader.fieldnames != list(header):
         raise ConfigError(f"--out: {path}'s columns are not this run's; allowed: another --out")
