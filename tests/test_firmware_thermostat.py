@@ -173,7 +173,9 @@ def test_mirror_thermostat_end_to_end_through_the_emulator(tmp_path) -> None:
         result = mirror(params, Link(emu.port, tmp_path / "frames.jsonl"), plan, Limits(), lines.append, quiet=True)
     assert result.error is None and result.faults == [] and result.output_off_confirmed, lines
     hot, _ = setpoints_k(params)
-    assert result.board_peak_temp_c == pytest.approx(hot - ZERO_C_IN_K, abs=4.0)
+    # the board's reading of a spring simulated at 10 x real time: a scheduling delay of d wall seconds lets the
+    # wire heat for 10 d simulated seconds past the setpoint (~4 K at 100 ms), so above it the bound is looser
+    assert hot - ZERO_C_IN_K - 4.0 <= result.board_peak_temp_c <= hot - ZERO_C_IN_K + 8.0
     assert result.sim_peak_temp_c == pytest.approx(hot - ZERO_C_IN_K, abs=4.0)
     assert result.predicted_peak_temp_c < 150.0
     assert "SET_THERMOSTAT" in (tmp_path / "frames.jsonl").read_text()
