@@ -5,6 +5,10 @@ equal cells of the free span between the feet, each with the stiffness of its ce
 (1/k = integral of dx / EI over the cell, so the stiffness-reducing blocks enter through EI)
 and Kelvin-Voigt damping. A chain of n hinges reproduces the cantilever tip compliance
 L^3 / 3EI to a factor 1 - 1/(4 n^2). See docs/body_model.md for why not the flexcomp rod.
+
+What the body carries stands where its geometry puts it, whatever the cells: the feet at its ends, the
+spring's connectors on the feet (rigid), each block cut at the cells' edges into parts that bend with the cell
+under them. So any number of hinges builds, and the chain can be refined without moving anything.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from inchworm_mj.errors import ConfigError
 from inchworm_mj.params import Params
 from inchworm_mj.sma.model import SmaModel
 from inchworm_mj.sma.spring import geometry
+
+SLIVER_M = 1e-9  # a block's part over a piece shorter than this (a block edge on a cell edge) is left out
 
 
 @dataclass(frozen=True)
@@ -167,23 +173,28 @@ def build_spec(p: Params) -> mujoco.MjSpec:
     front.add_site(name="front_sole", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0, -a / 2],
                    size=[0.55 * a, 0.55 * a, 0.1 * a], rgba=[0, 0, 0, 0])
 
-    # stiffness-reducing blocks on the top face, owned by the piece under their centre
+    # stiffness-reducing blocks on the top face: each piece of the chain carries the part of a block over it, so
+    # the blocks' mass sits where they stand whatever the chain's cells
     pieces = [(rear, rear_origin)] + [(spec.body(f"segment_{j}"), np.array([x, 0, lay.neutral_z_m]))
                                       for j, x in enumerate(lay.hinge_x, start=1)]
     for i, xc in enumerate(block_centres(p)):
-        owner = int(np.searchsorted(np.array(edges[1:-1]), xc))
-        body, org = pieces[owner]
-        _box(body, xc - p.body.block_length_m / 2, xc + p.body.block_length_m / 2, z_top,
-             z_top + p.body.block_height_m, p.body.block_width_m, org, p.body.density_kg_m3, f"block_{i}", block_cls)
+        b0, b1 = xc - p.body.block_length_m / 2, xc + p.body.block_length_m / 2
+        for j, (body, org) in enumerate(pieces):
+            lo, hi = max(b0, edges[j]), min(b1, edges[j + 1])
+            if hi - lo > SLIVER_M:
+                _box(body, lo, hi, z_top, z_top + p.body.block_height_m, p.body.block_width_m, org,
+                     p.body.density_kg_m3, f"block_{i}_{j}", block_cls)
 
-    # spring connectors: symmetric about the middle, installed_length apart, on the rigid end pieces
+    # spring connectors: symmetric about the middle, installed_length apart, part of the feet (rigid), so they
+    # stand where the paper puts them whatever the chain's cells
     s = p.spring
+    if not s.austenite_length_m < s.installed_length_m <= L:
+        raise ConfigError(
+            f"spring.installed_length_m: got {s.installed_length_m!r}; allowed: above spring.austenite_length_m "
+            f"({s.austenite_length_m:g}) up to body.length_m ({L:g}) m (connectors on the feet; a close-wound "
+            f"spring cannot be installed shorter than its solid length)")
     half = s.installed_length_m / 2
     x_rear, x_front = L / 2 - half, L / 2 + half
-    if not (edges[0] < x_rear <= edges[1]):
-        raise ConfigError(
-            f"spring.installed_length_m: got {s.installed_length_m!r}; allowed: "
-            f"{L - 2 * edges[1]:.4f} to {L:.4f} m (connectors must sit on the rigid foot pieces)")
     spring_mass = geometry(s).mass_kg
     for body, org, x, name in ((rear, rear_origin, x_rear, "rear_anchor"), (front, front_origin, x_front, None)):
         pos = [x - org[0], 0.0, s.attach_height_m - org[2]]

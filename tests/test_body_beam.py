@@ -16,13 +16,15 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from conftest import BLOCK_LONG_M, BLOCKS, BODY_LENGTH_M, BODY_THICK_M, FOOT_M, block_ei, strip_ei
+from conftest import (BLOCK_HIGH_M, BLOCK_LONG_M, BLOCK_WIDE_M, BLOCKS, BODY_LENGTH_M, BODY_THICK_M, FOOT_M,
+                      SILICONE_DENSITY_KG_M3, block_ei, strip_ei)
 from inchworm_mj.build import build_spec, layout
 from inchworm_mj.config import load_params
 from inchworm_mj.errors import ConfigError
 
 SPAN_M = BODY_LENGTH_M - 2 * FOOT_M
 LOAD_AT_M = BODY_LENGTH_M - FOOT_M / 2  # force at the front foot's centre
+ATTACH_HEIGHT_M = 0.004  # [est] the spring's connectors 4 mm above the soles
 VISCOUS_TIME_S = 0.1  # hinge damping raised for a quick settle (the static deflection does not depend on it)
 
 
@@ -71,18 +73,21 @@ def settled_deflection(hinges: int, blocks: int, load_n: float) -> float:
     return float(data.xpos[foot, 2] - z0)
 
 
-def small_load() -> float:
-    """A load (N) bending the plain strip by 0.5 % of the span (linear regime)."""
-    return 0.005 * SPAN_M / beam_compliance(0)
+def small_load(fraction: float = 0.005) -> float:
+    """A load (N) bending the plain strip by ``fraction`` of the span (linear regime)."""
+    return fraction * SPAN_M / beam_compliance(0)
 
 
 @pytest.mark.parametrize("blocks", [0, BLOCKS])
-@pytest.mark.parametrize("hinges, tolerance", [(4, 0.025), (8, 0.005)])
-def test_built_body_bends_like_the_beam(hinges, tolerance, blocks) -> None:
-    """The Hencky bar-chain approaches the continuous beam as 1/n^2 (at 4 hinges 0.9 % low, 2.0 % with the blocks)."""
-    load = small_load()
+@pytest.mark.parametrize("hinges", [2, 4, 8, 16, 32])
+def test_built_body_bends_like_the_beam_at_every_resolution(hinges, blocks) -> None:
+    """The clamped body under a tip load bending it by 0.05 % of the span approaches the continuous beam's
+    deflection as the chain is refined, within 0.4 / n^2 (the chain is a midpoint rule of the beam integral, of
+    second order, the blocks' edges included; measured 4.4 % low at 2 hinges, 1.1 % at 4, 0.07 % at 16, 2.1 %,
+    0.11 % with the blocks) and 0.05 % for the deflection's own geometry."""
+    load = small_load(0.0005)
     ratio = settled_deflection(hinges, blocks, load) / (load * beam_compliance(blocks))
-    assert abs(ratio - 1) < tolerance
+    assert abs(ratio - 1) < 0.4 / hinges**2 + 5e-4
 
 
 @pytest.mark.parametrize("blocks", [0, BLOCKS])
@@ -117,3 +122,47 @@ def test_overlapping_blocks_are_refused() -> None:
     with pytest.raises(ConfigError, match="body.block_count"):
         layout(load_params(overrides={"body": {"block_count": 13}}))
     layout(load_params(overrides={"body": {"block_count": 12}}))
+
+
+@pytest.mark.parametrize("hinges", [2, 3, 4, 8, 12, 16, 32])
+def test_connectors_blocks_and_feet_stand_where_the_body_puts_them(hinges) -> None:
+    """Whatever the chain's cells: the spring's connectors at the installed span, symmetric about the middle of the
+    60 mm body, at the connectors' height [est] (on the feet); the feet at the body's ends; each block's mass that
+    of a 3 x 10 x 6 mm silicone block, centred where the block stands (the middles of four equal parts of the span),
+    in parts that each stand on one cell (so a block over several cells bends with them)."""
+    p = load_params(overrides={"body": {"hinges": hinges}})
+    model = build_spec(p).compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    span, height = p.spring.installed_length_m, ATTACH_HEIGHT_M
+    assert data.site("rear_anchor").xpos == pytest.approx([(BODY_LENGTH_M - span) / 2, 0, height], abs=1e-12)
+    assert data.site("front_anchor").xpos == pytest.approx([(BODY_LENGTH_M + span) / 2, 0, height], abs=1e-12)
+    assert data.body("rear_foot").xpos[0] == pytest.approx(FOOT_M / 2, abs=1e-12)
+    assert data.body("front_foot").xpos[0] == pytest.approx(BODY_LENGTH_M - FOOT_M / 2, abs=1e-12)
+    block_kg = SILICONE_DENSITY_KG_M3 * BLOCK_LONG_M * BLOCK_WIDE_M * BLOCK_HIGH_M
+    for i, centre in enumerate(FOOT_M + SPAN_M * (i + 1) / (BLOCKS + 1) for i in range(BLOCKS)):
+        parts = [g for g in range(model.ngeom) if model.geom(g).name.startswith(f"block_{i}_")]
+        mass = sum(float(model.geom_size[g].prod() * 8 * SILICONE_DENSITY_KG_M3) for g in parts)
+        moment = sum(float(model.geom_size[g].prod() * 8 * SILICONE_DENSITY_KG_M3) * data.geom_xpos[g, 0] for g in parts)
+        assert mass == pytest.approx(block_kg, rel=1e-9)
+        assert moment / mass == pytest.approx(centre, abs=1e-12)
+        for g in parts:  # cut at the cells' edges: each part stands on the piece of strip it bends with
+            strip = next(s for s in range(model.ngeom) if model.geom(s).name.startswith("strip_")
+                         and model.geom_bodyid[s] == model.geom_bodyid[g])
+            lo, hi = (data.geom_xpos[g, 0] + sign * model.geom_size[g, 0] for sign in (-1, 1))
+            assert data.geom_xpos[strip, 0] - model.geom_size[strip, 0] - 1e-12 <= lo < hi <= (
+                data.geom_xpos[strip, 0] + model.geom_size[strip, 0] + 1e-12)
+
+
+def test_the_robots_mass_does_not_depend_on_the_chain() -> None:
+    """The body's mass and its centre are the same for every chain (its pieces cover the strip and the blocks
+    exactly, whatever the cells)."""
+    def mass_and_centre(hinges: int) -> tuple[float, float]:
+        model = build_spec(load_params(overrides={"body": {"hinges": hinges}})).compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        return float(model.body_subtreemass[1]), float(data.subtree_com[1, 0])
+
+    reference = mass_and_centre(4)
+    for hinges in (2, 3, 8, 16, 32):
+        assert mass_and_centre(hinges) == pytest.approx(reference, rel=1e-12, abs=1e-15)
