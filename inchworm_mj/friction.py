@@ -19,6 +19,11 @@ not of velocity or time); in gross sliding every element sits at its limit and t
 ``mu(u, theta) N`` opposite the sliding direction. The update is exact for piecewise-linear elements
 (elastic predictor, radial return onto the limit), so with the limits fixed (contacts kept static
 or kinetic) the virgin curve, the Masing rule and closed hysteresis loops hold exactly.
+
+The sole is resolved in rows of bristles across the crawl direction (:func:`row_shares`, :func:`rows_step`):
+each row has the same elements, a row's share of the sole's stiffness; a row touches while its base stands
+less than a bristle length over the surface, and the touching rows share the normal load by how far their
+bristles are pressed. A flat sole, every row touching alike, is the untilted law above exactly.
 """
 
 from __future__ import annotations
@@ -51,16 +56,16 @@ def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: f
 
 
 @_native(cache=True)
-def reference_coefficient(static: tuple[float, float, float], kinetic: tuple[float, float, float], ux: float,
-                          uy: float, age_s: float, dwell: float, heal_s: float) -> float:
+def reference_coefficient(static: tuple[float, float, float], mu_k: float, ux: float, uy: float, age_s: float,
+                          dwell: float, heal_s: float) -> float:
     """The tips' coefficient at the reference speed for sliding along (ux, uy), of contacts ``age_s`` old (s).
 
-    mu_ref = mu_k + dwell (mu_s - mu_k) theta / (theta + t_h): the kinetic coefficient (the surface's
-    ``kinetic`` triple: steady sliding at the reference speed), plus the share ``dwell`` (0 to 1) of the
-    breakaway excess of the ``static`` triple that contacts regain at rest over the healing time t_h
-    (``heal_s``). ``dwell`` = 0 (the default, no source for Shore-10A tips) leaves mu_k alone.
+    mu_ref = mu_k + dwell (mu_s - mu_k) theta / (theta + t_h): the kinetic coefficient ``mu_k`` along (ux, uy)
+    (:func:`directional_coefficient` of the surface's ``kinetic`` triple: steady sliding at the reference speed),
+    plus the share ``dwell`` (0 to 1) of the breakaway excess of the ``static`` triple that contacts regain at rest
+    over the healing time t_h (``heal_s``). ``dwell`` = 0 (the default, no source for Shore-10A tips) leaves mu_k
+    alone.
     """
-    mu_k = directional_coefficient(kinetic, ux, uy)
     if dwell == 0.0:
         return mu_k
     return mu_k + dwell * (directional_coefficient(static, ux, uy) - mu_k) * age_s / (age_s + heal_s)
@@ -104,8 +109,8 @@ def slip_speed(deflection_m: float, stiffness_n_m: float, scale_n: float, ratio:
         up, down = math.exp(y - ratio), math.exp(-y - ratio)
         step = (scale_n * y + kdv * (up - down) - kx) / (scale_n + kdv * (up + down))
         y -= step
-        if abs(step) <= 1e-12 * (1.0 + y):
-            break
+        if abs(step) <= 1e-12 * (1.0 + y):  # converged: e^(+-(y - step)) to first order in the last step
+            return ref_speed_m_s * (up * (1.0 - step) - down * (1.0 + step)) if y > 0.0 else 0.0
     y = max(y, 0.0)
     return ref_speed_m_s * (math.exp(y - ratio) - math.exp(-y - ratio))
 
@@ -159,7 +164,10 @@ class SoleLaw:
     """The Maxwell-slip elements of one sole: stiffness ``k`` (N/m) and load share ``w`` of each, and the
     rate law of their tips.
 
-    ``k`` sums to the sole's tangential stiffness; ``w`` sums to 1. ``damping_time_s``: the elements'
+    ``k`` sums to the sole's tangential stiffness; ``w`` sums to 1: the flat sole, every row touching. The sole's
+    rows of ``row_bristles`` bristles each stand at ``rows_x_m`` (m along the crawl direction from the sole's
+    centre); each row has elements of stiffness ``k / rows`` and load shares ``w`` of the row's load, and touches
+    while its base is less than ``bristle_length_m`` (m) over the surface. ``damping_time_s``: the elements'
     Kelvin-Voigt retardation time (their damping is ``k_i`` times it). The tips slide at
     :func:`rate_coefficient`: ``rate`` is the relative rise of their coefficient per e-fold of slip speed,
     ``ref_speed_m_s`` the speed at which it is the surface's kinetic coefficient. The optional dwell peak
@@ -169,6 +177,9 @@ class SoleLaw:
 
     k: np.ndarray
     w: np.ndarray
+    rows_x_m: np.ndarray
+    row_bristles: int
+    bristle_length_m: float
     damping_time_s: float
     rate: float
     ref_speed_m_s: float
@@ -181,13 +192,16 @@ class SoleLaw:
     def from_params(cls, params: Params) -> "SoleLaw":
         """The sole of ``params``: bristles of the body's silicone (``body.young_pa``, damped with its
         ``body.viscous_time_s``) in equal groups (``sole.elements``) whose share of the load spreads
-        linearly by ``+-sole.load_spread`` about the mean (bristle heights differ, so tips carry unequal loads)."""
+        linearly by ``+-sole.load_spread`` about the mean (bristle heights differ, so tips carry unequal loads),
+        in ``sole.rows`` rows evenly spaced over the ``feet.size_m`` sole (at the middles of equal strips)."""
         sole, body = params.sole, params.body
-        n = sole.elements
+        n, rows = sole.elements, sole.rows
         k_total = sole.bristles * bristle_stiffness(body.young_pa, sole.bristle_length_m, sole.bristle_base_radius_m,
                                                     sole.bristle_tip_radius_m)
         share = 1.0 + sole.load_spread * (2.0 * (np.arange(n) + 0.5) / n - 1.0)
-        return cls(np.full(n, k_total / n), share / share.sum(), body.viscous_time_s,
+        rows_x = params.feet.size_m * ((np.arange(rows) + 0.5) / rows - 0.5)
+        return cls(np.full(n, k_total / n), share / share.sum(), rows_x, sole.bristles // rows, sole.bristle_length_m,
+                   body.viscous_time_s,
                    sole.rate_per_decade / math.log(10.0), sole.reference_speed_m_s, sole.dwell_peak, sole.dwell_heal_s,
                    sole.slip_memory_m, params.contact.held_slip_m_s)
 
@@ -203,8 +217,13 @@ class SoleLaw:
 
     @property
     def stiffness_n_m(self) -> float:
-        """Initial tangential stiffness of the sole, all elements elastic (N/m)."""
+        """Initial tangential stiffness of the flat sole, every row touching and all elements elastic (N/m)."""
         return float(self.k.sum())
+
+    @property
+    def row_k(self) -> np.ndarray:
+        """Stiffness of one row's elements (N/m): the row's share of :attr:`k`."""
+        return self.k / len(self.rows_x_m)
 
     def presliding_m(self, slip_force_n: float) -> float:
         """Displacement from rest at which the virgin curve reaches gross sliding (m)."""
@@ -253,7 +272,7 @@ def sole_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
         zx, zy = z[i, 0] + dx, z[i, 1] + dy
         size = math.hypot(zx, zy)
         mu_k = directional_coefficient(kinetic, zx, zy)
-        mu_ref = reference_coefficient(static, kinetic, zx, zy, age[i], dwell, heal_s)
+        mu_ref = reference_coefficient(static, mu_k, zx, zy, age[i], dwell, heal_s)
         scale_n = w[i] * load * rate * mu_k
         speed = slip_speed(size, k[i], scale_n, mu_ref / (rate * mu_k), dt, ref_speed)
         slid = speed * dt
@@ -267,3 +286,55 @@ def sole_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
         fy -= k[i] * (zy + damping_rate * (zy - z[i, 1]))
         z[i, 0], z[i, 1] = zx, zy
     return fx, fy, sliding
+
+
+@_native(cache=True)
+def row_shares(heights_m: np.ndarray, length_m: float, shares: np.ndarray) -> int:
+    """The rows' shares of the sole's normal load into ``shares`` from their bases' heights over the surface
+    (``heights_m``, m; negative where the sole presses into it); returns how many rows touch.
+
+    A row touches while its base stands less than a bristle length (``length_m``) over the surface. Its bristles
+    then press on the surface by their compression L - h, each like the others (a Winkler bed of equal springs), so
+    the touching rows share the load as (L - h_r) / sum (L - h): alike on a flat sole, more on the row nearest a
+    tipped foot's edge, and nothing on a row as it lifts off (its share falls to 0 continuously)."""
+    total = 0.0
+    touching = 0
+    for r in range(len(heights_m)):
+        pressed = length_m - heights_m[r]
+        if pressed > 0.0:
+            shares[r] = pressed
+            total += pressed
+            touching += 1
+        else:
+            shares[r] = 0.0
+    if touching:
+        for r in range(len(heights_m)):
+            shares[r] /= total
+    return touching
+
+
+@_native(cache=True)
+def rows_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
+              kinetic: tuple[float, float, float], moves: np.ndarray, shares: np.ndarray, normal_n: float, dt: float,
+              rule: tuple[float, float, float, float, float, float, float], forces: np.ndarray) -> int:
+    """One step ``dt`` (s) of a sole resolved in rows: ``z`` (rows x n x 2, m) and ``age`` (rows x n, s) in place.
+
+    ``k``, ``w``: one row's elements (N/m, share of the row's load); ``moves`` (rows x 2, m): how far each row's base
+    moved; ``shares``: each row's share of the normal load ``normal_n`` (N), :func:`row_shares`. A touching row
+    steps its elements under its load (:func:`sole_step`). A lifted row (share 0) carries nothing: its bristles,
+    free, spring back straight and their tips' contacts are broken, so it keeps no deflection and no contact age
+    (z = 0, age = 0) and comes down on fresh contacts. Writes each row's force on the foot (N, x and y) to
+    ``forces`` (rows x 2); returns how many elements' tips slip faster than the held slip speed.
+    """
+    sliding = 0
+    for r in range(len(shares)):
+        if shares[r] > 0.0:
+            fx, fy, slipping = sole_step(z[r], age[r], k, w, static, kinetic, moves[r, 0], moves[r, 1],
+                                         shares[r] * normal_n, dt, rule)
+            sliding += slipping
+        else:
+            z[r] = 0.0
+            age[r] = 0.0
+            fx = fy = 0.0
+        forces[r, 0], forces[r, 1] = fx, fy
+    return sliding

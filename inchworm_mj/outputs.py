@@ -29,6 +29,8 @@ TRAJECTORY_COLUMNS = (
     ("front_z_mm", "front_z_m", 1e3, 0.0),
     ("rear_stuck", "rear_stuck", 1.0, 0.0),
     ("front_stuck", "front_stuck", 1.0, 0.0),
+    ("rear_bristles_touching", "rear_bristles_touching", 1.0, 0.0),
+    ("front_bristles_touching", "front_bristles_touching", 1.0, 0.0),
 )
 
 

@@ -108,6 +108,7 @@ class SoleParams:
     """The bristled soles: bristle geometry (m), their Maxwell-slip elements, their anisotropy."""
 
     bristles: int = positive_field()
+    rows: int = positive_field()
     bristle_length_m: float = positive_field()
     bristle_base_radius_m: float = positive_field()
     bristle_tip_radius_m: float = positive_field()
@@ -123,9 +124,12 @@ class SoleParams:
 
     def __post_init__(self) -> None:
         check_rules(self, "sole")
-        for name in ("bristles", "elements"):
+        for name in ("bristles", "rows", "elements"):
             if not isinstance(getattr(self, name), int):
                 raise ConfigError(f"sole.{name}: got {getattr(self, name)!r}; allowed: a whole number >= 1")
+        if self.bristles % self.rows:
+            raise ConfigError(f"sole.rows: got {self.rows!r}; allowed: a divisor of sole.bristles ({self.bristles}), "
+                              f"rows of equal bristles")
         if self.load_spread >= 1.0:
             raise ConfigError(f"sole.load_spread: got {self.load_spread!r}; allowed: 0 to below 1")
         if not MIN_RATE_PER_DECADE <= self.rate_per_decade <= MAX_RATE_PER_DECADE:

@@ -18,6 +18,7 @@ class Trajectory:
     names: tuple[str, ...] = (
         "t_s", "current_a", "sma_temp_k", "martensite_frac", "sma_force_n", "sma_length_m",
         "rear_x_m", "front_x_m", "com_x_m", "rear_z_m", "front_z_m", "rear_stuck", "front_stuck",
+        "rear_bristles_touching", "front_bristles_touching",
     )
     rows: list[tuple[float, ...]] = field(default_factory=list)
 

@@ -8,13 +8,11 @@ and the SMA's force law moves one step along its ramp (:mod:`inchworm_mj.actuato
 
 Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step`` calls
 (:meth:`Simulation._update_sma`):
-1. at the updates nearest every ``contact.ROLL_CHECK_S`` (40 ms; so every update at the default
-   50 ms), the feet's contact points are re-read from their contacts (a foot tipping onto an edge);
-2. the drive sets the heater current (it is given the true SMA temperature and phase; a closed-loop drive
+1. the drive sets the heater current (it is given the true SMA temperature and phase; a closed-loop drive
    passes them through its sensor model), held until the next update;
-3. the spring's actuator advances the SMA state over the interval and gives the new force law
+2. the spring's actuator advances the SMA state over the interval and gives the new force law
    (:meth:`inchworm_mj.actuator.SpringActuator.update`), ramped to over the interval's steps;
-4. an interval at rest takes no physics step (:mod:`inchworm_mj.rest`): only the time, the SMA state and the
+3. an interval at rest takes no physics step (:mod:`inchworm_mj.rest`): only the time, the SMA state and the
    soles' creep advance.
 Step only through :meth:`Simulation.step` or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward``
 from outside does not advance the soles (they are armed step by step, :func:`inchworm_mj.hooks.arm`).
@@ -32,7 +30,7 @@ import numpy as np
 from inchworm_mj import hooks, native
 from inchworm_mj.actuator import SpringActuator
 from inchworm_mj.build import build_model
-from inchworm_mj.contact import ROLL_CHECK_S, BristledFoot, whole_steps
+from inchworm_mj.contact import BristledFoot, whole_steps
 from inchworm_mj.drive import Drive, make_drive
 from inchworm_mj.errors import SimulationError
 from inchworm_mj.friction import SoleLaw
@@ -62,8 +60,6 @@ class Simulation:
         self._sma_steps = whole_steps(params.contact.sma_step_s, self._dt)
         self._sma_interval_s = self._sma_steps * self._dt  # the SMA update interval (s)
         self._steps = 0  # physics steps since construction: SMA updates fall on multiples of _sma_steps
-        # the feet's contact points are re-read at every SMA update that falls on a multiple of this
-        self._roll_steps = self._sma_steps * whole_steps(ROLL_CHECK_S, self._sma_interval_s)
         self.spring = SpringActuator(m, d, SmaModel.from_params(params.spring, params.thermal),
                                      params.spring.damping_n_s_m, self._sma_steps, INITIAL_MARTENSITE)
         self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
@@ -130,6 +126,7 @@ class Simulation:
             self.time_s, self.current_a, self.sma_temp_k, self.martensite_frac, self.sma_force_n,
             self.sma_length_m, float(x[rear.site, 0]), float(x[front.site, 0]), self.com_x_m,
             float(x[rear.site, 2]), float(x[front.site, 2]), float(not rear.sliding), float(not front.sliding),
+            float(rear.bristles_touching), float(front.bristles_touching),
         )
 
     def at_rest(self) -> bool:
@@ -138,14 +135,11 @@ class Simulation:
 
     # -- stepping ------------------------------------------------------------------------
     def _update_sma(self) -> bool:
-        """The slow part of the step, once per SMA update: contact points, heater current, SMA state and force
-        law. Returns whether the interval rests: the robot is at rest and the new law's force at the spring's
-        length is within ``contact.rest_force_n`` of the force the robot came to rest at, so no step is taken."""
+        """The slow part of the step, once per SMA update: heater current, SMA state and force law. Returns
+        whether the interval rests: the robot is at rest and the new law's force at the spring's length is within
+        ``contact.rest_force_n`` of the force the robot came to rest at, so no step is taken."""
         rest, spring = self.rest, self.spring
         resting = rest.continues() if rest.resting else rest.at_rest()
-        if not resting and self._steps % self._roll_steps == 0:
-            for foot in self.feet:
-                foot.follow_contacts(self.data)
         state = spring.state()
         current = self.drive.current(self.time_s, state[0], state[1]) if self._driving else 0.0
         offset, rate, length = spring.update(current, self._sma_interval_s)

@@ -135,7 +135,7 @@ class FootBlock:
         the force F u in the plane at ``PULL_HEIGHT_M`` above the sole centre, and its moment r x F u about the
         block's centre of mass."""
         d = self.data
-        self.foot.update(d)
+        self.foot.update()
         sole = self._sole
         travel = (sole[0] - self.origin[0]) * self._direction[0] + (sole[1] - self.origin[1]) * self._direction[1]
         self.force_n = force = self._force_at(d.time - self._t0, travel)

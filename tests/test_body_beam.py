@@ -166,3 +166,11 @@ def test_the_robots_mass_does_not_depend_on_the_chain() -> None:
     reference = mass_and_centre(4)
     for hinges in (2, 3, 8, 16, 32):
         assert mass_and_centre(hinges) == pytest.approx(reference, rel=1e-12, abs=1e-15)
+
+
+def test_a_spring_installed_shorter_than_its_solid_length_is_refused() -> None:
+    """The close-wound spring is 30 mm solid [paper]: a span below it, or past the body's 60 mm ends, is refused
+    with the field named."""
+    for span in (0.029, 0.061):
+        with pytest.raises(ConfigError, match="spring.installed_length_m"):
+            build_spec(load_params(overrides={"spring": {"installed_length_m": span}}))

@@ -36,8 +36,9 @@ BRISTLES, LENGTH, BASE_R, TIP_R = 36, 1.5e-3, 0.5e-3, 0.1e-3
 
 
 def law(per_decade: float = PER_DECADE, dwell: float = 0.0) -> SoleLaw:
-    return SoleLaw(k=K, w=W, damping_time_s=0.0, rate=per_decade / math.log(10.0), ref_speed_m_s=REF_SPEED,
-                   dwell=dwell, heal_s=HEAL, memory_m=MEMORY, held_slip_m_s=1e-6)
+    return SoleLaw(k=K, w=W, rows_x_m=np.zeros(1), row_bristles=1, bristle_length_m=LENGTH, damping_time_s=0.0,
+                   rate=per_decade / math.log(10.0), ref_speed_m_s=REF_SPEED, dwell=dwell, heal_s=HEAL, memory_m=MEMORY,
+                   held_slip_m_s=1e-6)
 
 
 def log_law(mu_ref: float, speed: float, per_decade: float = PER_DECADE) -> float:
@@ -122,7 +123,8 @@ def test_held_element_relaxes_logarithmically() -> None:
     k dx/dt = -k s(f), whose log-branch solution is f(t) = f_ref - F_a ln(exp(-(f0 - f_ref) / F_a) + k v_ref t / F_a)
     (F_a = a f_ref, a per e-fold): the logarithmic stress relaxation of thermally activated friction."""
     a = PER_DECADE / math.log(10.0)
-    sole = SoleLaw(k=np.array([10.0]), w=np.array([1.0]), damping_time_s=0.0, rate=a, ref_speed_m_s=REF_SPEED,
+    sole = SoleLaw(k=np.array([10.0]), w=np.array([1.0]), rows_x_m=np.zeros(1), row_bristles=1, bristle_length_m=LENGTH,
+                   damping_time_s=0.0, rate=a, ref_speed_m_s=REF_SPEED,
                    dwell=0.0, heal_s=HEAL, memory_m=MEMORY, held_slip_m_s=1e-6)
     f_ref = N * KINETIC[0]
     f_a = a * f_ref
