@@ -26,6 +26,7 @@ from inchworm_mj.webview.events import DriveRequestEvent, RunResetEvent, RunStat
 from inchworm_mj.webview.heater import DriveSettings, SwitchedDrive, drive_params
 from inchworm_mj.webview.live import LiveRun
 from inchworm_mj.webview.panel import readouts
+from inchworm_mj.webview.pose import ArchFit
 from inchworm_mj.webview.replay import ReplayRun, read_trajectory
 from inchworm_mj.webview.series import COLUMNS, Series
 from inchworm_mj.webview.server import HISTORY_S
@@ -286,6 +287,28 @@ def test_the_replayed_pose_has_the_recorded_feet_and_span_and_the_simulated_arch
     assert worst_site < 2e-6  # the recorded sole centres (m)
     assert worst_body < 0.5e-3  # every body within half a millimetre of the simulated one (m)
     assert result.summary()["min_martensite_frac"] < 0.1  # the run did arch the body
+
+
+@pytest.mark.parametrize("hinges", [2, 8])
+def test_the_arch_fit_poses_any_chain(hinges: int) -> None:
+    """A chain of other than 4 hinges, arched by the heated spring: the fitted pose has the simulated sole centres
+    and spring span, and its bodies lie within a millimetre of the simulated ones."""
+    with Simulation(load_params(overrides={"body": {"hinges": hinges}, "run": {"cycles": 1}})) as sim_:
+        sim_.advance_to(40.0)
+        m, d = sim_.model, sim_.data
+        rear, front = (d.site(f"{f}_sole").xpos.copy() for f in ("rear", "front"))
+        span = float(np.linalg.norm(d.site("front_anchor").xpos - d.site("rear_anchor").xpos))
+        bodies = d.xpos[1:].copy()
+        fit = ArchFit(m)
+        q = fit.qpos(rear[0], rear[2], front[0], front[2], span)
+    posed = mujoco.MjData(m)
+    posed.qpos[:] = q
+    mujoco.mj_kinematics(m, posed)
+    for site, x in (("rear_sole", rear), ("front_sole", front)):
+        assert posed.site(site).xpos[[0, 2]] == pytest.approx(x[[0, 2]], abs=2e-6)
+    posed_span = np.linalg.norm(posed.site("front_anchor").xpos - posed.site("rear_anchor").xpos)
+    assert posed_span == pytest.approx(span, abs=2e-6)
+    assert np.max(np.abs(posed.xpos[1:] - bodies)) < 1e-3
 
 
 def test_a_replay_plays_every_recorded_row_and_pauses_at_the_end(short_run) -> None:
