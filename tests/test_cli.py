@@ -165,3 +165,17 @@ def test_a_command_writes_the_files_its_help_and_printout_name(tmp_path, capsys,
     assert sorted(Path(p.rstrip(",")).name for p in printed) == on_disk
     named = _help_line(argv[0]).split("writes ")[1].split(" (and ")[0]
     assert sorted(f.removeprefix("DIR/").rstrip(",") for f in named.split()) == on_disk
+
+
+def test_simulate_a_body_of_32_hinges(tmp_path) -> None:
+    """`[body] hinges = 32` in a --config file builds and runs; the trajectory carries each sole's bristles touching:
+    all 36 on the flat start, fewer once the heated spring has tipped the feet onto their edges."""
+    cfg = tmp_path / "fine.toml"
+    cfg.write_text("[body]\nhinges = 32\n")
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--period", "60", "--duty", "0.5", "--cycles", "1", "--quiet",
+                 "--out", str(out)]) == 0
+    rows = list(csv.DictReader(open(out / "trajectory.csv")))
+    for foot in ("rear", "front"):
+        touching = [float(r[f"{foot}_bristles_touching"]) for r in rows]
+        assert touching[0] == 36 and min(touching) < 36

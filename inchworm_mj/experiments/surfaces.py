@@ -82,10 +82,11 @@ def _shade_heating(ax, run) -> None:
 
 def plot_trajectory(result: Result, path: Path) -> None:
     """The paper's Figure 19/20 view of one run: rear foot, front foot and centre of mass against time
-    (heater on shaded), with SMA temperature, martensite fraction and spring force below."""
+    (heater on shaded), with SMA temperature, martensite fraction, spring force and each sole's bristles touching
+    the surface below."""
     traj, run = result.trajectory, result.params.run
     t = traj.array("t_s")
-    fig, axes = outputs.subplots(4, 1, figsize=(7, 8), sharex=True, gridspec_kw={"height_ratios": [2, 1, 1, 1]})
+    fig, axes = outputs.subplots(5, 1, figsize=(7, 9.5), sharex=True, gridspec_kw={"height_ratios": [2, 1, 1, 1, 1]})
     x0 = traj.array("rear_x_m")[0]
     for name, label in (("rear_x_m", "rear foot"), ("front_x_m", "front foot"), ("com_x_m", "centre of mass")):
         axes[0].plot(t, (traj.array(name) - x0) * 1e3, label=label)
@@ -99,6 +100,11 @@ def plot_trajectory(result: Result, path: Path) -> None:
     for ax, (y, label) in zip(axes[1:], panels):
         ax.plot(t, y, color="tab:gray")
         ax.set_ylabel(label)
+    for foot, style in (("rear", "-"), ("front", "--")):
+        axes[4].plot(t, traj.array(f"{foot}_bristles_touching"), ls=style, label=f"{foot} foot")
+    axes[4].set_ylabel("bristles touching")
+    axes[4].set_ylim(bottom=0)
+    axes[4].legend(loc="lower right")
     axes[1].axhline(result.params.spring.max_temp_k - ZERO_C_IN_K, color="tab:red", lw=0.8, ls="--")
     for ax in axes:
         _shade_heating(ax, run)
