@@ -201,9 +201,8 @@ class SoleLaw:
         share = 1.0 + sole.load_spread * (2.0 * (np.arange(n) + 0.5) / n - 1.0)
         rows_x = params.feet.size_m * ((np.arange(rows) + 0.5) / rows - 0.5)
         return cls(np.full(n, k_total / n), share / share.sum(), rows_x, sole.bristles // rows, sole.bristle_length_m,
-                   body.viscous_time_s,
-                   sole.rate_per_decade / math.log(10.0), sole.reference_speed_m_s, sole.dwell_peak, sole.dwell_heal_s,
-                   sole.slip_memory_m, params.contact.held_slip_m_s)
+                   body.viscous_time_s, sole.rate_per_decade / math.log(10.0), sole.reference_speed_m_s,
+                   sole.dwell_peak, sole.dwell_heal_s, sole.slip_memory_m, params.contact.held_slip_m_s)
 
     def sliding_coefficient(self, mu_ref: float, speed_m_s: float) -> float:
         """Steady sliding coefficient at ``speed_m_s`` of tips whose coefficient at the reference speed is

@@ -2,8 +2,8 @@
 
 Every physics step (``contact.timestep_s``), inside ``mj_step`` after collision detection and before the
 constraint solve (MuJoCo's ``mjcb_control``), native code (:mod:`inchworm_mj.native`) runs the robot's rows:
-each foot's bristled sole (:class:`inchworm_mj.contact.BristledFoot`) advances its Maxwell-slip elements by the
-displacement of the foot's contact point over the last step and applies their tangential force at the contact,
+each foot's bristled sole (:class:`inchworm_mj.contact.BristledFoot`) advances the Maxwell-slip elements of its
+touching rows of bristles by each row's displacement over the last step and applies their tangential forces there,
 and the SMA's force law moves one step along its ramp (:mod:`inchworm_mj.actuator`). No Python per step.
 
 Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step`` calls

@@ -47,29 +47,29 @@
       <joint name="root" type="free"/>
       <geom name="rear_foot" class="foot" size="0.005 0.005 0.005" solref="0.004" density="1070"/>
       <geom name="strip_0" class="silicone" size="0.0075 0.005 0.0025" pos="0.0025 0 0.0075" type="box" density="1070"/>
-      <geom size="0.0006" pos="0.00666 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
+      <geom size="0.0006" pos="0.005625 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
       <site name="rear_sole" size="0.0055 0.0055 0.001" pos="0 0 -0.005" type="box" rgba="0 0 0 0"/>
-      <site name="rear_anchor" size="0.0008" pos="0.00666 0 -0.001" rgba="0.8 0.8 0.8 1"/>
+      <site name="rear_anchor" size="0.0008" pos="0.005625 0 -0.001" rgba="0.8 0.8 0.8 1"/>
       <body name="segment_1" pos="0.01 0 0.0075">
         <joint name="hinge_1" class="flex_hinge" stiffness="0.00216992" damping="2.16992e-05"/>
         <geom name="strip_1" class="silicone" size="0.005 0.005 0.0025" pos="0.005 0 0" type="box" density="1070"/>
-        <geom name="block_0" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
+        <geom name="block_0_1" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
         <body name="segment_2" pos="0.01 0 0">
           <joint name="hinge_2" class="flex_hinge" stiffness="0.00257493" damping="2.57493e-05"/>
           <geom name="strip_2" class="silicone" size="0.005 0.005 0.0025" pos="0.005 0 0" type="box" density="1070"/>
-          <geom name="block_1" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
+          <geom name="block_1_2" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
           <body name="segment_3" pos="0.01 0 0">
             <joint name="hinge_3" class="flex_hinge" stiffness="0.00257493" damping="2.57493e-05"/>
             <geom name="strip_3" class="silicone" size="0.005 0.005 0.0025" pos="0.005 0 0" type="box" density="1070"/>
-            <geom name="block_2" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
+            <geom name="block_2_3" class="block" size="0.0015 0.005 0.003" pos="0.005 0 0.0055" density="1070"/>
             <body name="segment_4" pos="0.01 0 0">
               <joint name="hinge_4" class="flex_hinge" stiffness="0.00216992" damping="2.16992e-05"/>
               <geom name="strip_4" class="silicone" size="0.0075 0.005 0.0025" pos="0.0075 0 0" type="box" density="1070"/>
               <body name="front_foot" pos="0.01 0 -0.0075">
                 <geom name="front_foot" class="foot" size="0.005 0.005 0.005" solref="0.004" density="1070"/>
-                <geom size="0.0006" pos="-0.00666 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
+                <geom size="0.0006" pos="-0.005625 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
                 <site name="front_sole" size="0.0055 0.0055 0.001" pos="0 0 -0.005" type="box" rgba="0 0 0 0"/>
-                <site name="front_anchor" size="0.0008" pos="-0.00666 0 -0.001"/>
+                <site name="front_anchor" size="0.0008" pos="-0.005625 0 -0.001"/>
               </body>
             </body>
           </body>
@@ -104,7 +104,7 @@
   </worldbody>
 
   <tendon>
-    <spatial name="sma_spring" limited="true" range="0.03 1" solreflimit="0.004" width="0.0015" rgba="0.75 0.75 0.78 1" springlength="0.03668">
+    <spatial name="sma_spring" limited="true" range="0.03 1" solreflimit="0.004" width="0.0015" rgba="0.75 0.75 0.78 1" springlength="0.03875">
       <site site="rear_anchor"/>
       <site site="front_anchor"/>
     </spatial>

@@ -83,8 +83,8 @@ def small_load(fraction: float = 0.005) -> float:
 def test_built_body_bends_like_the_beam_at_every_resolution(hinges, blocks) -> None:
     """The clamped body under a tip load bending it by 0.05 % of the span approaches the continuous beam's
     deflection as the chain is refined, within 0.4 / n^2 (the chain is a midpoint rule of the beam integral, of
-    second order, the blocks' edges included; measured 4.4 % low at 2 hinges, 1.1 % at 4, 0.07 % at 16, 2.1 %,
-    0.11 % with the blocks) and 0.05 % for the deflection's own geometry."""
+    second order, the blocks' edges included; measured 4.4 % low at 2 hinges, 1.1 % at 4, 0.04 % at 16; 6.5 %,
+    2.1 %, 0.09 % with the blocks) and 0.05 % for the deflection's own geometry."""
     load = small_load(0.0005)
     ratio = settled_deflection(hinges, blocks, load) / (load * beam_compliance(blocks))
     assert abs(ratio - 1) < 0.4 / hinges**2 + 5e-4
@@ -142,8 +142,8 @@ def test_connectors_blocks_and_feet_stand_where_the_body_puts_them(hinges) -> No
     block_kg = SILICONE_DENSITY_KG_M3 * BLOCK_LONG_M * BLOCK_WIDE_M * BLOCK_HIGH_M
     for i, centre in enumerate(FOOT_M + SPAN_M * (i + 1) / (BLOCKS + 1) for i in range(BLOCKS)):
         parts = [g for g in range(model.ngeom) if model.geom(g).name.startswith(f"block_{i}_")]
-        mass = sum(float(model.geom_size[g].prod() * 8 * SILICONE_DENSITY_KG_M3) for g in parts)
-        moment = sum(float(model.geom_size[g].prod() * 8 * SILICONE_DENSITY_KG_M3) * data.geom_xpos[g, 0] for g in parts)
+        masses = [float(model.geom_size[g].prod() * 8 * SILICONE_DENSITY_KG_M3) for g in parts]  # boxes: 8 half-sizes
+        mass, moment = sum(masses), sum(m * data.geom_xpos[g, 0] for m, g in zip(masses, parts))
         assert mass == pytest.approx(block_kg, rel=1e-9)
         assert moment / mass == pytest.approx(centre, abs=1e-12)
         for g in parts:  # cut at the cells' edges: each part stands on the piece of strip it bends with

@@ -70,10 +70,12 @@ def test_holding_foot_share_is_the_rate_law_split(results, surface: str) -> None
 
 def test_sandpaper_holding_foot_hardly_slips(results) -> None:
     """Prediction: on sandpaper the tips catch (r = 1.07), the sliding foot slides 18 times faster than the
-    holding one, and the holding foot gives little more than its bristles' elastic deflection: under 1 mm a
-    stroke, against 4-5 mm on the smooth surfaces."""
+    holding one, and the holding foot gives little more than the elastic deflection of the bristle rows it stands
+    on, tipped (2 of 6 rows, 4.3 times the flat sole's pre-sliding of ~0.45 mm): under half what it slips back
+    on the smooth surfaces, where it slides through nearly half of each stroke besides."""
     slip = {n: r.summary()["holding_backslip_mm_per_stroke"] for n, r in results.items()}
-    assert slip["sandpaper"] < 1.0 < 4.0 < min(slip["wood"], slip["paper"])
+    assert slip["sandpaper"] < 0.5 * min(slip["wood"], slip["paper"])
+    assert slip["sandpaper"] < 3.0 < 4.0 < min(slip["wood"], slip["paper"])
 
 
 def test_surfaces_order_sandpaper_paper_wood(results) -> None:
@@ -98,6 +100,16 @@ def test_readme_table_is_a_fresh_run(results) -> None:
         s = r.summary()
         assert shown[name] == [f"{s['displacement_mm_per_cycle']:.2f}", f"{s['speed_mm_s']:.4f}",
                                f"{s['holding_backslip_mm_per_stroke']:.2f}", f"{s['max_sma_temp_c']:.0f} C"]
+
+
+@pytest.mark.slow
+def test_the_default_body_is_converged_in_its_hinges(results) -> None:
+    """Refinement (benchmarks/bench_refine.py, docs/body_model.md): the default 4-hinge chain crawls within 1 % of
+    the finest, 32 hinges, on wood, where refining moves the crawl most (0.8 %); a chain's error falls as 1/n^2."""
+    assert results["wood"].params.body.hinges == 4
+    fine = simulate(load_params(overrides={"run": {"surface": "wood"}, "body": {"hinges": 32}}))
+    assert results["wood"].summary()["displacement_mm_per_cycle"] == pytest.approx(
+        fine.summary()["displacement_mm_per_cycle"], rel=0.01)
 
 
 def test_peak_temperature_is_plausible(results) -> None:

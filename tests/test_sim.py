@@ -41,14 +41,15 @@ def test_robot_held_hot_stays_put() -> None:
 
 @pytest.mark.xdist_group("paper_cycle")  # shares the session's one cycle with the other users of it
 def test_stage_kinematics_follow_table_1(paper_cycle) -> None:
-    """Heating: rear foot forward, front foot holds (on sandpaper it pivots a little about its edge)."""
+    """Heating: rear foot forward, front foot holds (on sandpaper it tips onto its outer edge and gives back the
+    deflection of the bristle rows it stands on, a fraction of the rear foot's travel)."""
     r = paper_cycle
     p = r.params
     t, com = r.trajectory.array("t_s"), r.trajectory.array("com_x_m")
     rear, front = r.trajectory.array("rear_x_m"), r.trajectory.array("front_x_m")
     on = int(np.searchsorted(t, p.run.duty * p.run.period_s))
     assert rear[on] - rear[0] > 5e-3  # rear foot pulled forward
-    assert abs(front[on] - front[0]) < 1e-3  # front foot held
+    assert abs(front[on] - front[0]) < 0.2 * (rear[on] - rear[0])  # front foot held
     assert front[-1] - front[on] > 5e-3  # front foot pushed forward while cooling
     heat_crawl, cool_crawl = com[on] - com[0], com[-1] - com[on]
     assert cool_crawl > 0 and heat_crawl > 0

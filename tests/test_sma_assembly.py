@@ -44,9 +44,10 @@ def test_wire_and_sleeve_temperatures_match_the_two_node_ode() -> None:
     assert external.sleeve is None and external.state_size == 4 and m.state_size == 5
 
 
-@pytest.mark.parametrize("current_a, factor", [(3.0, 1.0), (4.0, 1.5)])
+@pytest.mark.parametrize("current_a, factor", [(3.2, 1.0), (4.0, 1.5)])
 def test_embedded_cycles_slower_than_external(current_a, factor) -> None:
-    """At 4 A for 60 s (the paper's drive) markedly; at 3 A it transforms only part-way, less so."""
+    """At 4 A for 60 s (the paper's drive) markedly; at 3.2 A, where the embedded spring transforms only part-way
+    (its sleeve keeps it within 2 K of A_s; at 3 A it would hardly leave martensite), less so."""
     cycles, peaks = {}, {}
     for assembly in ("external", "embedded"):
         run = run_bench(sma_model(thermal={"assembly": assembly}), TEN_G_N, current_a, 60.0, 1500.0)

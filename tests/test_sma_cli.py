@@ -39,7 +39,10 @@ def test_compare_assembly_and_models_on_a_short_drive(tmp_path, capsys) -> None:
     rows = list(csv.DictReader(open(tmp_path / "assembly.csv")))
     assert [r["assembly"] for r in rows] == ["external", "embedded"]
     assert float(rows[1]["peak_temp_c"]) < float(rows[0]["peak_temp_c"])
-    assert main(["compare-models", *drive, "--cycles", "1"]) == 0
+    # a whole cycle (the spring back to martensite before it ends), over which the symmetric two-point model cannot
+    # crawl
+    assert main(["compare-models", "--current", "4", "--duty", "0.25", "--period", "240", "--cycles", "1",
+                 "--out", str(tmp_path), "--quiet"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["two_point_direction_independent_friction_net_mm"] == pytest.approx(0.0, abs=1e-6)
     assert (tmp_path / "models.png").exists()

@@ -29,7 +29,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--target", type=float, default=PAPER_MM_PER_CYCLE)
     ap.add_argument("--cycles", type=int, default=3)
-    ap.add_argument("--bracket", default="36.0:37.5", help="span bracket, mm (default 36.0:37.5)")
+    ap.add_argument("--bracket", default="38.0:39.5", help="span bracket, mm (default 38.0:39.5)")
     args = ap.parse_args()
     lo, hi = (float(v) * 1e-3 for v in args.bracket.split(":"))
     span = brentq(lambda s: crawl(s, args.cycles) - args.target, lo, hi, xtol=1e-5)

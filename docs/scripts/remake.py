@@ -10,6 +10,7 @@ Each table in the docs names the section of this script that remakes it:
     python docs/scripts/remake.py control       # docs/control.md: tune-pid and the responses
     python docs/scripts/remake.py gait          # docs/control.md: optimize-gait and the thermostat at 4 A
     python docs/scripts/remake.py models        # docs/validation.md: the two-point model against MuJoCo
+    python docs/scripts/remake.py rows          # docs/friction.md: the soles' rows touching, flat and tipped
 
 ``all`` runs them in turn (about 15 minutes on 2 cores). Results are deterministic; wall times are not.
 """
@@ -227,9 +228,29 @@ def models(tmp: Path) -> None:
     print(json.dumps(json.loads((tmp / "m" / "summary.json").read_text()), indent=1))
 
 
+def bristle_rows(tmp: Path) -> None:
+    body = []
+    for s in SURFACES:
+        r = simulate(load_params(overrides={"run": {"surface": s, "cycles": 1}}))
+        traj, run_ = r.trajectory, r.params.run
+        t = traj.array("t_s")
+        hot = int(np.searchsorted(t, 0.9 * run_.duty * run_.period_s))
+        cells = []
+        for foot in ("rear", "front"):
+            touching = traj.array(f"{foot}_bristles_touching")
+            tipped = t[touching < touching[0]]
+            pitch = math.degrees(math.asin(2 * traj.array(f"{foot}_z_m")[hot] / r.params.feet.size_m))
+            cells.append(f"{touching[0]:.0f} / {touching[hot]:.0f} ({pitch:.1f} deg) / {touching[-1]:.0f}, "
+                         f"{tipped[0]:.1f}-{tipped[-1]:.1f} s")
+        body.append([s, *cells])
+    print("One cycle of the paper's drive: bristles touching at t = 0 / hot (t = 54 s; the foot's pitch from its sole "
+          "centre's rise) / at the cycle's end, and the span of time fewer touch:\n")
+    print(table(["surface", "rear foot", "front foot"], body))
+
+
 SECTIONS: dict[str, Callable[[Path], None]] = {
     "surfaces": surfaces, "convergence": convergence, "sensitivity": sensitivity, "tribometer": tribometer,
-    "trace": trace, "control": control, "gait": gait, "models": models,
+    "trace": trace, "control": control, "gait": gait, "models": models, "rows": bristle_rows,
 }
 
 
