@@ -179,3 +179,17 @@ def test_simulate_a_body_of_32_hinges(tmp_path) -> None:
     for foot in ("rear", "front"):
         touching = [float(r[f"{foot}_bristles_touching"]) for r in rows]
         assert touching[0] == 36 and min(touching) < 36
+
+
+def test_the_readme_states_the_melting_currents_of_both_assemblies() -> None:
+    """The README's limits (external and embedded spring) are the model's, to the digit shown."""
+    import dataclasses
+
+    from inchworm_mj.sma.limits import max_current_a
+    from inchworm_mj.sma.model import SmaModel
+
+    p = load_params()
+    limits = [max_current_a(SmaModel.from_params(p.spring, dataclasses.replace(p.thermal, assembly=a)))
+              for a in ("external", "embedded")]
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8").split())
+    assert (f"{limits[0]:.1f} A for the default external spring, {limits[1]:.1f} A embedded" in readme), limits
