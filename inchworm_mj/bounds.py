@@ -77,7 +77,7 @@ PARAMS: dict[str, Bound] = {
     "body.block_length_m": Bound(1e-4, 0.05, unit="m"), "body.block_width_m": Bound(1e-4, 0.1, unit="m"),
     "body.block_height_m": Bound(1e-4, 0.05, unit="m"),
     "feet.size_m": Bound(2e-3, 0.05, unit="m"), "feet.density_kg_m3": Bound(500.0, 3000.0, unit="kg/m^3"),
-    "sole.bristles": _whole(1, 10000), "sole.bristle_length_m": Bound(1e-4, 0.01, unit="m"),
+    "sole.bristles": _whole(1, 10000), "sole.rows": _whole(1, 64), "sole.bristle_length_m": Bound(1e-4, 0.01, unit="m"),
     "sole.bristle_base_radius_m": Bound(1e-5, 5e-3, unit="m"), "sole.bristle_tip_radius_m": Bound(1e-6, 5e-3, unit="m"),
     "sole.elements": _whole(1, 64), "sole.load_spread": Bound(0.0, 0.99),
     "sole.max_anisotropy": _nonneg(10.0), "sole.tip_fraction": FRACTION,

@@ -81,6 +81,7 @@ class SoleParams:
     """The bristled soles: bristle geometry (m), their Maxwell-slip elements, their anisotropy."""
 
     bristles: int
+    rows: int
     bristle_length_m: float
     bristle_base_radius_m: float
     bristle_tip_radius_m: float
@@ -96,6 +97,9 @@ class SoleParams:
 
     def __post_init__(self) -> None:
         check_rules(self, "sole")
+        if self.bristles % self.rows:
+            raise ConfigError(f"sole.rows: got {self.rows!r}; allowed: a divisor of sole.bristles ({self.bristles}), "
+                              f"rows of equal bristles")
         if self.bristle_tip_radius_m > self.bristle_base_radius_m:
             raise ConfigError(f"sole.bristle_tip_radius_m: got {self.bristle_tip_radius_m!r}; allowed: at most "
                               f"sole.bristle_base_radius_m ({self.bristle_base_radius_m!r})")

@@ -9,6 +9,7 @@ sets, that ``--inputs`` leaves out, or that the run does not read (:func:`unread
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -22,17 +23,40 @@ SURFACES = "surfaces"
 @dataclass(frozen=True)
 class Input:
     """A sampled input: its key, its band (the key's unit) and whether it is a whole number (sampled values are
-    rounded)."""
+    rounded), whose values are then multiples of ``multiple`` (:data:`MULTIPLES`)."""
 
     key: str
     low: float
     high: float
     whole: bool
     source: str
+    multiple: int = 1
+
+    @property
+    def steps(self) -> tuple[int, int]:
+        """The first and last multiple of ``multiple`` inside the band (a whole-number input's values)."""
+        m = self.multiple
+        return math.ceil(self.low / m - 1e-9) * m, math.floor(self.high / m + 1e-9) * m
 
     def value(self, x: float) -> float | int:
-        """The input's value at ``x`` (a point of its band): rounded for a whole-number input."""
-        return int(round(x)) if self.whole else float(x)
+        """The input's value at ``x`` (a point of its band); a whole-number input's: ``x`` scaled from the band onto
+        :attr:`steps` and rounded to the nearest multiple (the band's ends give the first and last)."""
+        if not self.whole:
+            return float(x)
+        (first, last), m = self.steps, self.multiple
+        share = (x - self.low) / (self.high - self.low) if self.high > self.low else 0.0
+        return int(round((first + share * (last - first)) / m)) * m
+
+
+# whole-number inputs whose values are multiples of another parameter (held at its value in the run)
+MULTIPLES = {"sole.bristles": "sole.rows"}  # rows of equal bristles: sole.rows divides sole.bristles (SoleParams)
+
+
+def make_input(key: str, band: Band, base: Params) -> Input:
+    """The input ``key`` sampled over ``band`` in a run of ``base``."""
+    section, _, name = MULTIPLES.get(key, ".").partition(".")
+    multiple = getattr(getattr(base, section), name) if name else 1
+    return Input(key, band.low, band.high, whole_number(key), band.source, multiple)
 
 
 def whole_number(key: str) -> bool:
@@ -71,11 +95,14 @@ def check_band(key: str, band: Band, base: Params, tables: Mapping[str, dict], s
     if not band.low < band.high:
         raise ConfigError(f"bands.{key}: low {band.low:g} equals high; allowed: low < high (to hold an input at a "
                           f"value, set it in --config)")
-    whole = whole_number(key)
+    inp = make_input(key, band, base)
+    if inp.whole and inp.steps[0] > inp.steps[1]:
+        what = f"multiple of {MULTIPLES[key]} ({inp.multiple})" if key in MULTIPLES else "whole number"
+        raise ConfigError(f"bands.{key}: {band.low:g}-{band.high:g} holds no {what}; allowed: a band that holds one")
     for end in ("low", "high"):
         value = getattr(band, end)
         try:
-            with_values(base, tables, surface, {key: int(round(value)) if whole else value})
+            with_values(base, tables, surface, {key: inp.value(value)})
         except ConfigError as exc:
             raise ConfigError(f"bands.{key}: {end} {value:g} is outside the input's limits ({exc})") from None
 
@@ -121,5 +148,5 @@ def choose(bands: Mapping[str, Band], base: Params, tables: Mapping[str, dict], 
             continue
         surface = key.split(".")[1] if key.startswith(SURFACES + ".") else surfaces[0]
         check_band(key, band, base, tables, surface)
-        sampled.append(Input(key, band.low, band.high, whole_number(key), band.source))
+        sampled.append(make_input(key, band, base))
     return sampled, held
