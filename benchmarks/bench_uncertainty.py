@@ -2,8 +2,9 @@
 runs it, against the target of 10 minutes on this 2-core machine; and how many samples fit in that time.
 
 The machine is shared, so the wall time alone says little: the script also sums the processor time of the
-samples' simulations (samples.csv's ``cpu_s``), which contention hardly moves, and gives from it the wall time on
-two quiet cores and the samples that fit in 10 minutes, with the run's fixed cost: the same command again on the
+samples' simulations (samples.csv's ``cpu_s``; contention raises it too, less than the wall time: two cores shared
+with another run do less per second), and gives from it the wall time on two cores and the samples that fit in 10
+minutes, with the run's fixed cost: the same command again on the
 finished run (imports, reading the log, the analysis and the figures; nothing left to simulate) and a local Dask
 cluster's start and stop. ``--samples N`` times a shorter run (its per-sample cost sizes the default just as well).
 Usage: python benchmarks/bench_uncertainty.py [--samples N]
@@ -55,13 +56,13 @@ def main() -> None:
         fixed = timed(argv) + cluster_s()
     cpu = [float(r["cpu_s"]) for r in rows]
     per_sample = sum(cpu) / len(cpu)
-    quiet = sum(cpu) / WORKERS + fixed
+    ideal = sum(cpu) / WORKERS + fixed
     fit = int((TARGET_S - fixed) * WORKERS / per_sample)
     print(f"uncertainty, {len(rows)} samples x 3 surfaces on {WORKERS} workers: {wall:.1f} s wall "
           f"(target < {TARGET_S:.0f} s{' for the default' if not args.samples else ''})")
     print(f"processor time of the simulations: {sum(cpu):.0f} s, {per_sample:.2f} s a sample (max {max(cpu):.2f} s), "
           f"{per_sample / 3:.2f} s a simulation")
-    print(f"fixed cost {fixed:.1f} s; on {WORKERS} quiet cores: ~{quiet:.0f} s; samples that fit in "
+    print(f"fixed cost {fixed:.1f} s; on {WORKERS} cores at this load: ~{ideal:.0f} s; samples that fit in "
           f"{TARGET_S / 60:.0f} minutes: ~{fit}")
     print(f"load average at end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
 

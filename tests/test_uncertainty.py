@@ -169,10 +169,10 @@ def test_a_log_of_another_run_is_refused(tmp_path, capsys) -> None:
 
 
 def test_stiff_soles_take_a_shorter_step(base) -> None:
-    """The default soles run at the 2 ms step; soles 2.8 times as stiff (100 bristles, which contact.check_step
-    admits at 2 ms, where the robot's crawl runs away) at 1 ms."""
+    """The default soles run at the 2 ms step; soles 2.8 times as stiff (100 bristles in 10 rows, which
+    contact.check_step admits at 2 ms, where the robot's crawl is 3 % off) at 1 ms."""
     assert study.timestep_for(base) == 0.002
-    stiff = load_params(overrides={"run": {"surface": "sandpaper"}, "sole": {"bristles": 100}})
+    stiff = load_params(overrides={"run": {"surface": "sandpaper"}, "sole": {"bristles": 100, "rows": 10}})
     assert study.timestep_for(stiff) == 0.001
 
 
@@ -180,11 +180,9 @@ def test_stiff_soles_take_a_shorter_step(base) -> None:
 def test_the_step_of_stiff_soles_is_converged() -> None:
     """The sandpaper crawl of the 2.8 times stiffer soles at the step timestep_for picks is within 0.1 % of the
     crawl at half that step."""
-    stiff = load_params(overrides={"run": {"surface": "sandpaper", "cycles": 1, "period_s": 100.0},
-                                   "sole": {"bristles": 100}})
-    crawl, step = study.crawl(stiff)
-    half = study.crawl(load_params(overrides={"run": {"surface": "sandpaper", "cycles": 1, "period_s": 100.0},
-                                              "sole": {"bristles": 100}, "contact": {"timestep_s": step / 2}}))[0]
+    stiff = {"run": {"surface": "sandpaper", "cycles": 1, "period_s": 100.0}, "sole": {"bristles": 100, "rows": 10}}
+    crawl, step = study.crawl(load_params(overrides=stiff))
+    half = study.crawl(load_params(overrides=stiff | {"contact": {"timestep_s": step / 2}}))[0]
     assert crawl["displacement_mm_per_cycle"] == pytest.approx(half["displacement_mm_per_cycle"], rel=1e-3)
 
 
@@ -229,6 +227,17 @@ def test_an_input_set_by_the_config_is_held(base, tables) -> None:
     assert held["sole.rate_per_decade"] == "set by --config"
     assert "sole.rate_per_decade" not in {i.key for i in sampled}
     assert {i.key for i in sampled if i.whole} == {"body.block_count", "sole.bristles"}
+
+
+def test_a_sampled_bristle_count_is_whole_rows(base, tables) -> None:
+    """sole.bristles (band 25-49) in the default 6 rows: its values are the multiples 30-48, the band's ends giving
+    the first and last, Morris' four levels all four; a band holding no multiple is refused in one line."""
+    (bristles,) = [i for i in choose(load_bands(), base, tables, ["wood"])[0] if i.key == "sole.bristles"]
+    assert (bristles.low, bristles.high, bristles.multiple) == (25, 49, 6)
+    assert [bristles.value(x) for x in np.linspace(25, 49, 4)] == [30, 36, 42, 48]
+    assert {bristles.value(x) for x in np.linspace(25, 49, 1001)} == {30, 36, 42, 48}
+    with pytest.raises(ConfigError, match=r"^bands\.sole\.bristles: 31-35 holds no multiple of sole\.rows \(6\)"):
+        check_band("sole.bristles", Band(31, 35, ""), base, tables, "wood")
 
 
 def test_a_band_is_checked_for_the_surface_it_names(base, tables) -> None:

@@ -10,10 +10,11 @@ Each table in the docs names the section of this script that remakes it:
     python docs/scripts/remake.py control       # docs/control.md: tune-pid and the responses
     python docs/scripts/remake.py gait          # docs/control.md: optimize-gait and the thermostat at 4 A
     python docs/scripts/remake.py models        # docs/validation.md: the two-point model against MuJoCo
-    python docs/scripts/remake.py uncertainty   # docs/uncertainty.md: the default uncertainty run (~7 minutes)
+    python docs/scripts/remake.py uncertainty   # docs/uncertainty.md: the default run, and surfaces held (~12 min)
     python docs/scripts/remake.py rows          # docs/friction.md: the soles' rows touching, flat and tipped
 
-``all`` runs them in turn (about 25 minutes on 2 cores). Results are deterministic; wall times are not.
+``all`` runs them in turn (about 15 minutes on 2 cores, and 12 more for uncertainty). Results are deterministic; wall
+times are not.
 """
 
 from __future__ import annotations
@@ -243,12 +244,32 @@ def _uncertainty_run(out: Path, *argv: str) -> None:
           f"steps: " + ", ".join(f"{dt * 1e3:g} ms {steps.count(dt) / len(steps):.0%}" for dt in sorted(set(steps),
                                                                                                    reverse=True)))
     print()
+    orders = rows(out / "ordering.csv")
     print(table(["order", "probability", "samples"], [[r["order"], f"{float(r['probability']):.0%}", r["samples"]]
-                                                      for r in rows(out / "ordering.csv")]))
+                                                      for r in orders]))
+    group = len(design["inputs"]) + (1 if design["method"] == "morris" else 2)
+    samples = sorted(rows(out / "samples.csv"), key=lambda r: int(r["sample"]))
+    seen = [" > ".join(sorted(SURFACES, key=lambda s: -float(r[f"{s}_mm_per_cycle"]))) for r in samples]
+    print(f"\n{orders[0]['order']} in each {'trajectory' if design['method'] == 'morris' else 'base point'}'s "
+          f"samples: " + ", ".join(f"{seen[i:i + group].count(orders[0]['order'])}/{group}"
+                                   for i in range(0, len(seen), group)))
     print()
 
 
+def _stiff_soles() -> None:
+    """The step a sample of stiff soles runs at (study.timestep_for) and the sandpaper crawl at 2, 1, 0.5 ms."""
+    from inchworm_mj.uncertainty import study
+
+    stiff = {"run": {"surface": "sandpaper", "cycles": 1}, "sole": {"bristles": 100, "rows": 10}}
+    crawls = [simulate(load_params(overrides=stiff | {"contact": {"timestep_s": dt}})).summary()
+              ["displacement_mm_per_cycle"] for dt in (0.002, 0.001, 0.0005)]
+    print(f"soles of 100 bristles in 10 rows (2.8 times as stiff), sandpaper, one cycle: the run's step "
+          f"{study.timestep_for(load_params(overrides=stiff)) * 1e3:g} ms; mm/cycle at 2, 1, 0.5 ms: "
+          + ", ".join(f"{c:.2f}" for c in crawls) + "\n")
+
+
 def uncertainty(tmp: Path) -> None:
+    _stiff_soles()
     _uncertainty_run(tmp / "u")
 
     def cell(r: dict, output: str) -> str:

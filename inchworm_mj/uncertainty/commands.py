@@ -23,7 +23,8 @@ from inchworm_mj.uncertainty import analysis, study
 
 RESULTS = ("crawl_intervals.csv", "ordering.csv", "sensitivity.csv", "sensitivity.png", "crawl.png")
 FILES = (study.SAMPLES, study.DESIGN, *RESULTS)
-DEFAULT_SAMPLES = 160  # Morris: 4 trajectories over the 39 inputs the paper's drive reads (benchmarks/bench_uncertainty.py)
+# Morris: 3 trajectories over the 39 inputs the paper's drive reads; 4.4 min quiet, 6.4-7.3 loaded (docs/uncertainty.md)
+DEFAULT_SAMPLES = 120
 DEFAULT_CYCLES = 1  # the first cycle from a straight body, as docs/calibration.md's one-at-a-time table
 TOP_BARS = 12  # inputs per panel of sensitivity.png
 
@@ -200,7 +201,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"parameter sets to simulate, each on every surface (default {DEFAULT_SAMPLES}); the design "
                         f"takes as many Morris trajectories (inputs + 1 sets each) or Sobol' base points (inputs + 2 "
                         f"each, a power of 2) as fit")
-    p.add_argument("--seed", type=bounded("--seed"), default=0, help="seed of the design and of the confidence bootstrap (default 0)")
+    p.add_argument("--seed", type=bounded("--seed"), default=0,
+                   help="seed of the design and of the confidence bootstrap (default 0)")
     p.add_argument("--inputs", metavar="PREFIXES", help="sample only the bands whose keys start with one of these "
                    "comma-separated prefixes (e.g. sole.,surfaces.wood.); the others are held")
     p.add_argument("--bands", type=Path, metavar="TOML", help="bands of your own over the shipped models/bands.toml "

@@ -89,8 +89,8 @@ def plan(base: Params, tables: Mapping[str, dict], surfaces: Sequence[str], band
 def timestep_for(params: Params) -> float:
     """The step a sample runs at: ``params``' step, halved (down to :data:`MIN_TIMESTEP_S`) until
     :data:`STEP_MARGIN` times it passes ``contact.check_step`` on both feet. The check's bound is where the explicit
-    sole force turns unstable alone; on the robot it runs away sooner (a sandpaper crawl of 33 mm/cycle against 8.9
-    at 1 ms, for soles 2.8 times as stiff as the default at 2 ms, which the check admits)."""
+    sole force turns unstable alone; on the robot it errs sooner (soles 2.8 times as stiff as the default, which the
+    check admits at 2 ms, crawl 10.87 mm/cycle on sandpaper there against 10.57 at 1 ms and at 0.5 ms)."""
     model, law = build_model(params), SoleLaw.from_params(params)
     masses = [float(model.body_mass[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{foot}_foot")])
               for foot in ("rear", "front")]
