@@ -78,17 +78,20 @@ def surface_from_table(name: str, table: dict[str, Any], sole: SoleParams | None
 
     def foot(which: str) -> FootFriction:
         sub = table.get(which, {})
-        triples = {}
+        triples, fields = {}, {}
         for kind in ("static", "kinetic"):
             given = sub.get(kind, table.get(kind))
-            triples[kind] = (triple(given, f"surface.{name}.{which}.{kind}") if given is not None
-                             else engaged(kind, which))
+            if given is not None:
+                fields[kind] = f"surface.{name}.{which}.{kind}" if kind in sub else f"surface.{name}.{kind}"
+                triples[kind] = triple(given, fields[kind])
+            else:
+                fields[kind] = f"surface.{name}.flat_{kind}"
+                triples[kind] = engaged(kind, which)
         static, kinetic = triples["static"], triples["kinetic"]
         for s, k, label in zip(static, kinetic, ("forward", "backward", "sideways")):
             if k > s:
-                raise ConfigError(
-                    f"surface.{name}.{which}.kinetic: {label} kinetic {k} exceeds static {s}; allowed: kinetic <= static"
-                )
+                raise ConfigError(f"{fields['kinetic']}: gives the {which} foot a {label} kinetic {k:.4g} above its "
+                                  f"static {s:.4g} (from {fields['static']}); allowed: kinetic <= static")
         return FootFriction(static=static, kinetic=kinetic)
 
     rgb = triple(table.get("rgb", (0.6, 0.5, 0.4)), f"surface.{name}.rgb", bounds.COLOUR)

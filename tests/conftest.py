@@ -19,9 +19,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from inchworm_mj.config import load_params
 from inchworm_mj.sma.model import SmaModel
+
+# Hypothesis draws the same cases every run (a suite that passes passes again, in CI too); HYPOTHESIS_PROFILE=explore
+# draws fresh ones each run, to look for new failures
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 STANDARD_GRAVITY_M_S2 = 9.80665  # [lit] CGPM 1901, exact by definition
 TEN_G_N = 0.010 * STANDARD_GRAVITY_M_S2  # the paper's 10 g bench weight (N)

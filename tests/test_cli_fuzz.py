@@ -9,6 +9,7 @@ not TOML or CSV, the wrong type for a key), the paths from what goes wrong with 
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
@@ -18,7 +19,9 @@ from hypothesis import strategies as st
 from inchworm_mj import bounds
 from inchworm_mj.cli import main
 
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# FUZZ_SCALE=N draws N times as many cases (with HYPOTHESIS_PROFILE=explore, fresh ones: a longer fuzz by hand)
+SCALE = int(os.environ.get("FUZZ_SCALE", "1"))
+FUZZ = settings(max_examples=150 * SCALE, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 DATA = Path(__file__).parents[1] / "inchworm_mj" / "data"
 
 # every subcommand with its numeric options (a run of it with any of them valid must not start: the cases give
@@ -133,7 +136,7 @@ CONFIG_KEYS = [f"[{k.split('.')[0]}]\n{k.split('.')[1].removesuffix('_k') + ('_c
                                                              "run", "drive")]
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=60 * SCALE)
 @given(key=st.sampled_from(CONFIG_KEYS + ["[thermal]\nlatent_heat", "[thermal]\nassembly", "[run]\nsurface",
                                           "[spring]\npaper_coefficients", "[nosuch]\nkey", "[run]\nnosuch"]),
        value=TOML_VALUES)
@@ -160,7 +163,7 @@ SURFACE_VALUES = st.sampled_from(['"r"', "[0.1, 0.2]", "[1, 2, 3, 4]", "4", '{st
                                   '"sandpaper"', "1e9", "-0.001"])
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=60 * SCALE)
 @given(key=st.sampled_from(["rgb", "static", "kinetic", "rear", "front", "roughness_m", "flat_static",
                             "flat_kinetic", "description", "source"]), value=SURFACE_VALUES)
 def test_a_surface_file_of_the_wrong_shape_is_one_line_exit_2(tmp_path_factory, capsys, key, value) -> None:
