@@ -112,7 +112,7 @@ def add_command(sub: argparse._SubParsersAction, name: str, help: str, parents: 
     if files:
         help += "; writes " + ", ".join(f"DIR/{f}" for f in files)
         help += "".join(f" (and {', '.join(f'DIR/{f}' for f in more)} {when})" for when, more in also)
-    p = sub.add_parser(name, parents=list(parents), help=help)
+    p = sub.add_parser(name, parents=list(parents), help=help, description=help[:1].upper() + help[1:] + ".")
     if files and staged:
         p.set_defaults(out_files=(*files, *(f for _, more in also for f in more)))
     return p
