@@ -224,3 +224,14 @@ def test_response_command_writes_csv_plot_and_summary(tmp_path, robot, capsys):
 def test_response_rejects_meaningless_options(argv, tmp_path, capsys):
     assert main([*argv, "--out", str(tmp_path), "--quiet"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_tune_pid_writes_its_gains_and_flags_an_overheating_open_loop_step(tmp_path, capsys):
+    """`tune-pid` end to end: pid.json with the plant and the gains; the paper's 4 A step held for the identification
+    horizon passes the 150 C limit (the same run's peak, in the record), said on stderr."""
+    out = tmp_path / "tune"
+    assert main(["tune-pid", "--quiet", "--out", str(out)]) == 0
+    record = json.loads((out / "pid.json").read_text())
+    assert record["plant"]["gain_mm_per_a"] > 0 and record["kp_a_per_mm"] > 0
+    err = capsys.readouterr().err
+    assert record["over_temp_limit"] is ("the open-loop step: the spring peaked at" in err)

@@ -22,7 +22,7 @@ from inchworm_mj.errors import ConfigError
 from inchworm_mj.inputs import read_text
 from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, over_temp, params_from_args,
                                  progress_bar, refuse, run_options, set_option_help, written)
-from inchworm_mj.params import ZERO_C_IN_K
+from inchworm_mj.params import ZERO_C_IN_K, Params
 
 RESPONSE_COLUMNS = ("t_s", "reference_mm", "displacement_mm", "current_a", "sma_temp_c")
 PID_FILES = ("pid.json",)
@@ -84,6 +84,16 @@ def write_response(out: Path, resp: Response, title: str) -> None:
     outputs.save_figure(fig, out / figure)
 
 
+def write_tuning(out: Path, tuning: Tuning, settings: ControlSettings, params: Params) -> dict:
+    """``out/pid.json``: the tuning's record, with whether its open-loop step passed ``spring.max_temp_c``
+    (said on stderr too); returns the record."""
+    record = tuning_record(tuning, settings)
+    record["over_temp_limit"] = over_temp(float(np.max(tuning.open_loop.sma_temp_k)) - ZERO_C_IN_K, params,
+                                          "the open-loop step")
+    outputs.write_json(out / PID_FILES[0], record)
+    return record
+
+
 def _band_c(band: tuple[float, float, float]) -> list[float]:
     """A cascade band (start K, span K, direction) as [low, high] in C."""
     start, span, sign = band
@@ -100,10 +110,7 @@ def run_tune(args: argparse.Namespace) -> int:
     settings = load_settings()
     check_run_length(args, params, simulated_s=settings.tuning.identify_horizon_s)
     tuning = tune(params, settings, progress_bar("tune-pid (open-loop step)", args.quiet))
-    record = tuning_record(tuning, settings)
-    record["over_temp_limit"] = over_temp(float(np.max(tuning.step.sma_temp_k)) - ZERO_C_IN_K, params,
-                                          "the open-loop step")
-    outputs.write_json(args.out / PID_FILES[0], record)
+    record = write_tuning(args.out, tuning, settings, params)
     print(f"plant: {record['plant']['gain_mm_per_a']:.3f} mm/A, tau {record['plant']['time_constant_s']:.2f} s, "
           f"dead time {record['plant']['dead_time_s']:.2f} s; critical gain {record['critical_gain_a_per_mm']:.4f} A/mm, "
           f"period {record['critical_period_s']:.2f} s")
@@ -160,7 +167,7 @@ def run_response(args: argparse.Namespace) -> int:
             gains = gains_from_file(args.gains)
         else:
             tuning = tune(params, settings, progress_bar("tune-pid (open-loop step)", args.quiet))
-            outputs.write_json(args.out / PID_FILES[0], tuning_record(tuning, settings))
+            write_tuning(args.out, tuning, settings, params)
             files.append(PID_FILES)
             gains = tuning.gains
         controller = DisplacementController(gains, settings.pid, params.run.current_a, params.spring.max_temp_k)
