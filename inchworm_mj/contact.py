@@ -60,8 +60,8 @@ def check_step(law: SoleLaw, foot_mass_kg: float, timestep_s: float) -> None:
 def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
               kinetic: tuple[float, float, float], rows: np.ndarray, pos: np.ndarray, mat: np.ndarray,
               cvel: np.ndarray, root_com: np.ndarray, com: np.ndarray, contact_forces: np.ndarray,
-              load: np.ndarray, heights: np.ndarray, shares: np.ndarray, moves: np.ndarray, forces: np.ndarray,
-              xfrc: np.ndarray, dt: float, load_gain: float, length_m: float, floor_z_m: float,
+              load: np.ndarray, heights: np.ndarray, shares: np.ndarray, moves: np.ndarray, offsets: np.ndarray,
+              forces: np.ndarray, xfrc: np.ndarray, dt: float, load_gain: float, length_m: float, floor_z_m: float,
               rule: tuple[float, float, float, float, float, float, float]) -> tuple[int, int]:
     """One step of a foot's sole (:func:`rows_step`); returns (elements sliding, rows touching).
 
@@ -69,7 +69,7 @@ def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
     ``heights`` over the floor plane at ``floor_z_m`` against the bristle length ``length_m`` give their ``shares``
     of the load (:func:`row_shares`). Each point moves with v + w x r, v the foot's velocity at its centre of mass
     ``com`` (from its spatial velocity ``cvel`` [w, v], MuJoCo's, at the subtree centre of mass ``root_com``) and r
-    from ``com``, over ``dt``: ``moves`` (rows x 2). ``load[0]``: the tips' normal load (N, NaN before the first
+    from ``com`` (``offsets``, rows x 3, world), over ``dt``: ``moves`` (rows x 2). ``load[0]``: the tips' normal load (N, NaN before the first
     step), lagging the contact's (``contact_forces[:, 0]``) with ``load_gain``. Writes the rows' forces into
     ``forces`` and their sum and moment about the centre of mass into ``xfrc``. Compiled (numba) per step; this
     Python source is the rule.
@@ -84,6 +84,7 @@ def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
         rx = mat[0] * lx + mat[1] * ly + mat[2] * lz + pos[0] - com[0]
         ry = mat[3] * lx + mat[4] * ly + mat[5] * lz + pos[1] - com[1]
         rz = mat[6] * lx + mat[7] * ly + mat[8] * lz + pos[2] - com[2]
+        offsets[r, 0], offsets[r, 1], offsets[r, 2] = rx, ry, rz
         heights[r] = com[2] + rz - floor_z_m
         moves[r, 0] = (ux + wy * rz - wz * ry) * dt
         moves[r, 1] = (uy + wz * rx - wx * rz) * dt
@@ -98,10 +99,7 @@ def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, stat
         xfrc[j] = 0.0
     for r in range(rows.shape[0]):
         fx, fy = forces[r, 0], forces[r, 1]
-        lx, ly, lz = rows[r, 0], rows[r, 1], rows[r, 2]
-        rx = mat[0] * lx + mat[1] * ly + mat[2] * lz + pos[0] - com[0]
-        ry = mat[3] * lx + mat[4] * ly + mat[5] * lz + pos[1] - com[1]
-        rz = mat[6] * lx + mat[7] * ly + mat[8] * lz + pos[2] - com[2]
+        rx, ry, rz = offsets[r, 0], offsets[r, 1], offsets[r, 2]
         xfrc[0] += fx
         xfrc[1] += fy
         xfrc[3] -= rz * fy
@@ -151,6 +149,7 @@ class BristledFoot:
         self.heights_m = np.zeros(rows)  # each row's base over the floor at the last step (m)
         self.shares = np.zeros(rows)  # each row's share of the normal load at the last step
         self._moves = np.zeros((rows, 2))  # each row's displacement over the last step (m)
+        self._offsets = np.zeros((rows, 3))  # each row's point from the foot's centre of mass at the last step (m)
         self._forces = np.zeros((rows, 2))  # each row's force on the foot at the last step (N)
         # views into fixed mjModel/mjData buffers, made once (each attribute access builds a new view)
         # the last step's contact forces, a row [normal, tangent 1, tangent 2] per contact
@@ -212,7 +211,7 @@ class BristledFoot:
         reads them in this order)."""
         buffers = (self.z, self.age, self._k, self._w, self._limits, self._rows, self._body_pos, self._body_mat,
                    self._cvel, self._root_com, self._com, self._contact_forces, self._load, self.heights_m,
-                   self.shares, self._moves, self._forces, self._xfrc, self._scalars, self._out)
+                   self.shares, self._moves, self._offsets, self._forces, self._xfrc, self._scalars, self._out)
         for b in buffers:
             assert b.dtype == np.float64 and b.flags.c_contiguous
         return [len(self._rows), len(self._k), len(self._contact_forces), *(b.ctypes.data for b in buffers)]
@@ -223,8 +222,8 @@ def step_foot_row(r: np.ndarray) -> None:
     """One :func:`foot_step` of the foot whose buffers a native row holds (:meth:`BristledFoot.row`)."""
     rows, n, ncon = r[0], r[1], r[2]
     limits = hooks.float_array(r[7], (6,))
-    sc = hooks.float_array(r[21], (11,))
-    out = hooks.float_array(r[22], (2,))
+    sc = hooks.float_array(r[22], (11,))
+    out = hooks.float_array(r[23], (2,))
     out[0], out[1] = foot_step(
         hooks.float_array(r[3], (rows, n, 2)), hooks.float_array(r[4], (rows, n)),
         hooks.float_array(r[5], (n,)), hooks.float_array(r[6], (n,)),
@@ -234,5 +233,5 @@ def step_foot_row(r: np.ndarray) -> None:
         hooks.float_array(r[12], (3,)), hooks.float_array(r[13], (3,)),
         hooks.float_array(r[14], (ncon, 3)), hooks.float_array(r[15], (1,)),
         hooks.float_array(r[16], (rows,)), hooks.float_array(r[17], (rows,)),
-        hooks.float_array(r[18], (rows, 2)), hooks.float_array(r[19], (rows, 2)),
-        hooks.float_array(r[20], (6,)), sc[0], sc[1], sc[2], sc[3], (sc[4], sc[5], sc[6], sc[7], sc[8], sc[9], sc[10]))
+        hooks.float_array(r[18], (rows, 2)), hooks.float_array(r[19], (rows, 3)), hooks.float_array(r[20], (rows, 2)),
+        hooks.float_array(r[21], (6,)), sc[0], sc[1], sc[2], sc[3], (sc[4], sc[5], sc[6], sc[7], sc[8], sc[9], sc[10]))

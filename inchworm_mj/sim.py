@@ -194,8 +194,8 @@ class Simulation:
                 hooks.arm(d, k)
                 mujoco.mj_step(m, d, k)
                 self._unchecked = True
-                if hooks.failed_row(d):
-                    raise SimulationError(self._failure(hooks.failed_row(d)))
+                if failed := hooks.failed_row(d):
+                    raise SimulationError(self._failure(failed))
             self._steps += k
             nstep -= k
 
