@@ -164,14 +164,8 @@ OPTIONS: dict[str, Bound] = {
     "--marker-mm": _pos(1000.0, "mm"), "--marker-height-mm": _pos(1000.0, "mm"),
     "--scale-px-per-mm": _pos(1e5, "px/mm"), "--switch-on": _nonneg(DAY_S, "s"),
     "--samples": _whole(2, 1_000_000),  # uncertainty's parameter sets (the design's own minimum is checked with it)
-    "coefficient": FRICTION,  # the coefficients of --forward, --backward, --forward-bounds, --backward-bounds
     "grid points": _whole(1, 100),  # COUNT of --forward / --backward
 }
-
-
-def option(value: object, flag: str) -> float:
-    """``value`` of the option ``flag`` checked against its bound in :data:`OPTIONS`."""
-    return check(value, flag, OPTIONS[flag])
 
 
 def wall_estimate_s(simulated_s: float, simulations: int = 1, workers: int = 1) -> float:

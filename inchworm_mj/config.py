@@ -6,6 +6,7 @@ does not give them.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -106,8 +107,9 @@ def surface_from_table(name: str, table: dict[str, Any], sole: SoleParams | None
     )
 
 
+@functools.cache
 def default_sole() -> SoleParams:
-    """The built-in sole (``[sole]`` of ``models/params.toml``)."""
+    """The built-in sole (``[sole]`` of ``models/params.toml``; read once, it ships with the package)."""
     tables = read_toml(model_file("params.toml"), "models/params.toml")
     return SoleParams(**section_kwargs(SoleParams, "sole", tables.get("sole", {})))
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from inchworm_mj import bounds
 from inchworm_mj.errors import ConfigError, UsageError
-from inchworm_mj.params import ASSEMBLIES, DRIVE_MODES, FORCE_LAWS, KINETIC_LAWS
+from inchworm_mj.params import ASSEMBLIES, DRIVE_MODES, FORCE_LAWS, KINETIC_LAWS, ZERO_C_IN_K
 
 RUN_FLAGS = {"surface": "--surface", "current_a": "--current", "duty": "--duty", "period_s": "--period",
              "cycles": "--cycles"}
@@ -197,9 +197,9 @@ def bounded(flag: str) -> Callable[[str], float]:
     return parse
 
 
-def check_number(value: float, flag: str, low: float = 0.0, high: float = math.inf, unit: str = "") -> float:
-    """``value`` if it is finite and in (``low``, ``high``]; else :class:`ConfigError` naming ``flag``."""
-    return bounds.check(value, flag, bounds.Bound(low, high, above=True, unit=unit))
+def check_number(value: float, flag: str, high: float = math.inf) -> float:
+    """``value`` if it is finite and in (0, ``high``]; else :class:`ConfigError` naming ``flag``."""
+    return bounds.check(value, flag, bounds.Bound(0.0, high, above=True))
 
 
 def parse_list(text: str, flag: str) -> list[float]:
@@ -256,8 +256,6 @@ def parse_bounds(text: str | None, flag: str, default: tuple[float, float] | Non
 def over_temp(peak_c: float, params, label: str) -> bool:
     """Whether a run's spring peaked at ``peak_c`` (C) above its limit ``spring.max_temp_c``; if so, one warning
     line on stderr naming ``label``, the peak and the limit."""
-    from inchworm_mj.params import ZERO_C_IN_K
-
     limit_c = params.spring.max_temp_k - ZERO_C_IN_K
     if not peak_c > limit_c:
         return False

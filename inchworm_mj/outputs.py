@@ -105,6 +105,18 @@ def write_json(path: Path | str, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(finite(obj), indent=2, allow_nan=False) + "\n").encode())
 
 
+def check_out_folder(out: Path, make: bool = False) -> None:
+    """ConfigError (one line) unless ``out`` (``--out``) is a folder or can be one; with ``make``, it is made."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {str(out)!r} is a file; allowed: a folder (it is made if missing)")
+    if make:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"--out: cannot make {str(out)!r} ({exc.strerror or exc}); allowed: a folder this "
+                              f"user can write") from None
+
+
 @contextlib.contextmanager
 def staged(out: Path, files: Sequence[str]) -> Iterator[Path]:
     """While a command writes its files into ``out`` (through :func:`atomic_path`), they go to a hidden folder
@@ -113,18 +125,18 @@ def staged(out: Path, files: Sequence[str]) -> Iterator[Path]:
     ``out`` holds one run's set. If the command fails or is interrupted, ``out`` is left as it was and the hidden
     folder goes. Other files in ``out`` are kept."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out: {str(out)!r} is a file; allowed: a folder (it is made if missing)")
+    check_out_folder(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     except OSError as exc:
         raise ConfigError(f"--out: cannot write in {str(out.parent)!r} ({exc.strerror or exc}); allowed: a "
                           f"folder this user can write") from None
-    _STAGES[out.absolute()] = stage
+    key = out.absolute()
+    _STAGES[key] = stage
     try:
         yield stage
-        del _STAGES[out.absolute()]
+        del _STAGES[key]  # the moves below go straight into out
         out.mkdir(exist_ok=True)
         written = {p.name for p in stage.iterdir()}
         for name in written:
@@ -132,7 +144,7 @@ def staged(out: Path, files: Sequence[str]) -> Iterator[Path]:
         for name in set(files) - written:
             (out / name).unlink(missing_ok=True)
     finally:
-        _STAGES.pop(out.absolute(), None)
+        _STAGES.pop(key, None)
         shutil.rmtree(stage, ignore_errors=True)
 
 

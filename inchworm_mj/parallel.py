@@ -38,10 +38,15 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
                                   f"allowed: a scheduler with workers (dask worker {scheduler})") from None
             yield client
         return
-    n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=default_workers(workers), threads_per_worker=1, processes=True, dashboard_address=None,
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
+
+
+def default_workers(workers: int | None) -> int:
+    """The workers simulations run on: ``--workers``, or the local cores (an outside scheduler's are not known here:
+    counted as the local cores)."""
+    return workers or os.cpu_count() or 1
 
 
 class Runner:

@@ -19,10 +19,10 @@ from inchworm_mj import bounds
 from inchworm_mj.assets import model_file
 from inchworm_mj.errors import ConfigError
 from inchworm_mj.inputs import read_toml
+from inchworm_mj.sma.force import PAPER_PRESETS
 
 ZERO_C_IN_K = 273.15
 KINETIC_LAWS = ("tanaka", "liang_rogers")  # the phase kinetics of inchworm_mj.sma.kinetics
-PAPER_PRESETS = ("6mm_contraction", "7mm_contraction", "7mm_elongation")  # Table 2's rows (inchworm_mj.sma.force)
 
 
 def check_choice(obj: Any, section: str, name: str, allowed: Any) -> None:
@@ -146,7 +146,7 @@ class SpringParams:
         check_rules(self, "spring")
         check_choice(self, "spring", "kinetics", KINETIC_LAWS)
         check_choice(self, "spring", "force_law", FORCE_LAWS)
-        check_choice(self, "spring", "paper_preset", PAPER_PRESETS)
+        check_choice(self, "spring", "paper_preset", tuple(PAPER_PRESETS))
         coeffs = self.paper_coefficients
         if not (isinstance(coeffs, (list, tuple)) and len(coeffs) in (0, 6) and all(
                 isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in coeffs)):
@@ -351,13 +351,6 @@ def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
         # a user's _c key replaces the default's _c key for the same field
         merged.setdefault(key, {}).update(value)
     return merged
-
-
-def number(value: Any, name: str) -> float:
-    """``value`` as a float if it is a finite number > 0 (not a bool); else ConfigError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name}: got {value!r}; allowed: a number > 0")
-    return float(value)
 
 
 @dataclass(frozen=True)

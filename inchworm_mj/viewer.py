@@ -86,17 +86,6 @@ def has_display(environ: dict[str, str] | os._Environ = os.environ, platform: st
     return True
 
 
-def port_number(text: str) -> int:
-    """argparse type: a TCP port, 0 to 65535 (0: the first free one from 8080)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: 0 to 65535 (0: the first free port from 8080)")
-    return value
-
-
 def run_view(args: argparse.Namespace) -> int:
     if args.web:
         from inchworm_mj.webview.server import run_web

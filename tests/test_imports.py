@@ -8,13 +8,14 @@ initialises a parent package before its children without a circle.
 
 from __future__ import annotations
 
+import argparse
 import ast
 import importlib.util
 import pkgutil
 from pathlib import Path
 
 import inchworm_mj
-from inchworm_mj.cli import COMMANDS
+from inchworm_mj.cli import COMMANDS, build_parser
 
 
 def package_modules() -> dict[str, Path]:
@@ -126,9 +127,8 @@ def test_the_circle_finder_finds_a_circle() -> None:
     assert circles({"a": {"b"}, "b": set()}) == []
 
 
-def test_the_graph_sees_imports_inside_functions_and_through_importlib() -> None:
+def test_the_graph_sees_imports_inside_functions() -> None:
     graph = import_graph()
-    assert "inchworm_mj.experiments.surfaces" in graph["inchworm_mj.cli"]  # importlib, from COMMANDS
     assert "inchworm_mj.experiments.surfaces" in graph["inchworm_mj.render"]  # an import inside run_render
     assert len(graph) > 50
 
@@ -139,3 +139,13 @@ def test_the_import_graph_has_no_circle() -> None:
 
 def test_only_the_entry_point_imports_the_cli() -> None:
     assert sorted(name for name, targets in import_graph().items() if "inchworm_mj.cli" in targets) == []
+
+
+def test_each_command_is_registered_by_the_module_cli_imports_for_it() -> None:
+    """The graph's importlib edges (cli -> COMMANDS' modules) are the real ones: the module named for a command
+    registers that command, and the modules together register every command there is."""
+    for command in COMMANDS:
+        sub = next(a for a in build_parser(command)._actions if isinstance(a, argparse._SubParsersAction))
+        assert command in sub.choices, command
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(sub.choices) == set(COMMANDS)

@@ -116,8 +116,8 @@ def test_inputs_the_crawl_does_not_read_get_a_zero_index_in_a_real_run(tmp_path,
     The first three are those the run holds by itself (inputs.unread)."""
     bands = load_bands()
     keys = ["sole.rate_per_decade", "thermal.silicone_conductivity_w_mk", "drive.sensor_tau_s", "sole.dwell_heal_s"]
-    inputs = tuple(Input(k, bands[k].low, bands[k].high, False, "") for k in keys)
-    inputs += (Input("spring.max_temp_c", 140.0, 160.0, False, ""),)
+    inputs = tuple(Input(k, bands[k].low, bands[k].high, False) for k in keys)
+    inputs += (Input("spring.max_temp_c", 140.0, 160.0, False),)
     assert [unread(k, base, tables, ["wood"]) is not None for k in keys] == [False, True, True, True]
     bounds = [(i.low, i.high) for i in inputs]
     plan = study.Plan(base, tables, ("wood",), inputs, {}, analysis.design("morris", bounds, 12, seed=0), 12)
@@ -203,7 +203,7 @@ def test_bands_outside_an_inputs_limits_are_refused_in_one_line(tmp_path, capsys
 
 
 def test_a_run_that_would_take_hours_is_refused_up_front(tmp_path, capsys) -> None:
-    """160 samples x 3 surfaces of a day's period: refused before anything is written, unless --allow-long."""
+    """The default 120 samples x 3 surfaces of a day's period: refused before anything is written, unless --allow-long."""
     out = tmp_path / "never"
     assert main(["uncertainty", "--period", "86400", "--quiet", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()

@@ -27,11 +27,11 @@ from inchworm_mj.sma.model import SmaModel
 LIMITS_OMIT = ("--surface", "--surface-file", "--assembly", "--force-law", "--duty", "--period", "--cycles", "--drive")
 MIRROR_FILES = ("frames.jsonl", "summary.json")
 MAX_MIRROR_TIME_SCALE = 100.0  # faster, the board's scaled pulses (the paper's 60 s: 0.6 s) near its timer's resolution
-LIMIT_FLAGS = {  # Limits field: (flag, unit, help)
-    "max_current_a": ("--max-current", "A", "largest current the host sends"),
-    "max_on_time_s": ("--max-on-time", "s", "longest single pulse on the board"),
-    "min_off_time_s": ("--min-off-time", "s", "shortest pause between pulses on the board"),
-    "max_duty": ("--max-duty", "", "largest duty"),
+LIMIT_FLAGS = {  # Limits field: (flag, unit, help, largest value)
+    "max_current_a": ("--max-current", "A", "largest current the host sends", math.inf),
+    "max_on_time_s": ("--max-on-time", "s", "longest single pulse on the board", math.inf),
+    "min_off_time_s": ("--min-off-time", "s", "shortest pause between pulses on the board", math.inf),
+    "max_duty": ("--max-duty", "", "largest duty", 1.0),
 }
 
 
@@ -46,18 +46,16 @@ def _time_scale(value: float | None) -> float:
 
 
 def _limits(args: argparse.Namespace, max_temp_k: float) -> Limits:
-    values = {name: check_number(getattr(args, name), flag, high=1.0 if name == "max_duty" else math.inf)
-              for name, (flag, _, _) in LIMIT_FLAGS.items()}
+    values = {name: check_number(getattr(args, name), flag, high=high) for name, (flag, _, _, high) in LIMIT_FLAGS.items()}
     return Limits(max_temp_k=max_temp_k, **values)
 
 
 def run_mirror(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     time_scale = check_number(args.time_scale, "--time-scale", high=MAX_MIRROR_TIME_SCALE)
-    run = params.run
-    bounds.check_long((run.cycles * run.period_s + run.settle_s) / time_scale, args.allow_long, "bridge mirror")
-    limits = _limits(args, params.spring.max_temp_k)
     plan = make_plan(params, time_scale)
+    bounds.check_long(plan.duration_s + params.run.settle_s / time_scale, args.allow_long, "bridge mirror")
+    limits = _limits(args, params.spring.max_temp_k)
     peak_c = check_plan(plan, params, limits) - ZERO_C_IN_K  # refuses before anything is opened or sent
     if time_scale != 1.0:
         print(f"note: --time-scale {time_scale:g}: the board's pulses are {time_scale:g} times shorter than the "
@@ -167,7 +165,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dry-run", action="store_true", help="check the drive and print what would be sent, send nothing")
     p.add_argument("--clear-fault", action="store_true", help="clear a fault latched on the board before starting")
     g = p.add_argument_group("safety limits (the SMA temperature limit is spring.max_temp_c in --config)")
-    for name, (flag, unit, text) in LIMIT_FLAGS.items():
+    for name, (flag, unit, text, _) in LIMIT_FLAGS.items():
         default = getattr(Limits(), name)
         g.add_argument(flag, dest=name, type=number, default=default,
                        help=f"{text}{', ' + unit if unit else ''} (default: {default:g})")

@@ -12,7 +12,7 @@ HEARTBEAT_S = 0.1  # a fifth of the board's 500 ms watchdog
 class Heartbeats:
     """Calls ``beat()`` every ``period_s`` from a background thread while ``alive`` is set."""
 
-    def __init__(self, beat: Callable[[], object], alive: threading.Event, period_s: float = HEARTBEAT_S) -> None:
+    def __init__(self, beat: Callable[[], object], alive: threading.Event, period_s: float) -> None:
         self.beat, self.alive, self.period_s = beat, alive, period_s
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None

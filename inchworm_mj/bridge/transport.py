@@ -35,7 +35,6 @@ class Link:
 
     def __init__(self, url: str, log_path: Path | None = None, baudrate: int = 115200, ack_timeout_s: float = 0.25,
                  retries: int = 3, heartbeat_s: float = HEARTBEAT_S, silence_s: float = 1.0, reconnect_s: float = 3.0) -> None:
-        self.url, self.reconnect_s = url, reconnect_s
         self.log = FrameLog(log_path)
         self.wire = Wire(url, baudrate, self.log)
         self.requests = Requests(self.wire, ack_timeout_s, retries, reconnect_s)
@@ -53,6 +52,10 @@ class Link:
         self._command_lock = threading.Lock()  # one command at a time
         self._failure: BridgeError | None = None
         self._reader: threading.Thread | None = None
+
+    @property
+    def url(self) -> str:
+        return self.wire.url
 
     @property
     def session(self) -> int:
@@ -229,7 +232,7 @@ class Link:
         self.silence.lost()
         while not self._closing.is_set():
             if self.silence.given_up():
-                error = LinkLost(f"{self.url}: no answer from the board for {self.reconnect_s:g} s")
+                error = LinkLost(f"{self.url}: no answer from the board for {self.silence.give_up_s:g} s")
                 self.log.write(event="link_failed", error=str(error))
                 self._fail(error)
                 return

@@ -262,7 +262,6 @@ def optimize_gaits(params: Params, max_temp_c: float, settings: GaitSettings, st
     base = settings.baseline
     lo, hi = settings.thermostat_current_bounds_a
     thermo_start = (min(max(start[0], lo), hi), params.drive.hot_above_af_kelvin, params.drive.cold_above_mf_kelvin)
-    check_start(SQUARE_NAMES, start, (settings.current_bounds_a, settings.duty_bounds, settings.period_bounds_s))
     searched = [v for v in variants if not is_identity(v)]
     # the main square-wave and thermostat searches are independent: at once; then the variants, at once
     first = [(optimize, (params, max_temp_c, settings, start, evaluations)),

@@ -4,10 +4,10 @@ proposed improvements (the search: :mod:`inchworm_mj.control.gait`)."""
 from __future__ import annotations
 
 import argparse
-import os
 
 from inchworm_mj import outputs, parallel
-from inchworm_mj.control.gait import VARIANT_COLUMNS, optimize_gaits, planned_simulations, simulations_in
+from inchworm_mj.control.gait import (SQUARE_NAMES, VARIANT_COLUMNS, check_start, optimize_gaits, planned_simulations,
+                                      simulations_in)
 from inchworm_mj.control.settings import load_settings
 from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, over_temp, parallel_options,
                                  params_from_args, progress_bar, run_options, set_option_help, written)
@@ -26,11 +26,12 @@ def run_optimize(args: argparse.Namespace) -> int:
     base = settings.baseline
     start = (args.current if args.current is not None else base[0], args.duty if args.duty is not None else base[1],
              args.period if args.period is not None else base[2])
+    check_start(SQUARE_NAMES, start, (settings.current_bounds_a, settings.duty_bounds, settings.period_bounds_s))
     variants = () if args.no_variants else settings.variants
     total = planned_simulations(settings, start, evaluations, variants)
     check_current(params, "--current", [start[0], settings.current_bounds_a[1], settings.thermostat_current_bounds_a[1]])
     check_run_length(args, params, total, simulated_s=params.run.cycles * settings.period_bounds_s[1],
-                     workers=args.workers or os.cpu_count() or 1)
+                     workers=parallel.default_workers(args.workers))
     bar = progress_bar("optimize-gait (simulations)", args.quiet)
     done = 0
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -124,7 +123,7 @@ def run_tune(args: argparse.Namespace) -> int:
     if measured is not None and args.cycles is None:
         params = params.replace_run(cycles=friction.cycles_for(measured, params.run.period_s))
     name = params.surface.name
-    check_run_length(args, params, args.grid ** 2 + friction.REFINE_SIMULATIONS, workers=_workers(args))
+    check_run_length(args, params, args.grid ** 2 + friction.REFINE_SIMULATIONS, workers=parallel.default_workers(args.workers))
     defaults = (None, None) if args.forward_bounds and args.backward_bounds else friction.default_bounds(params)
     bounds = (parse_bounds(args.forward_bounds, "--forward-bounds", defaults[0]),
               parse_bounds(args.backward_bounds, "--backward-bounds", defaults[1]))
@@ -196,19 +195,13 @@ def _intervals(result: friction.FitResult) -> str:
     return line + (f"; backward with forward known: +-{given:.4f}" if given is not None else "")
 
 
-def _workers(args: argparse.Namespace) -> int:
-    """The workers a command's simulations run on: ``--workers``, or the local cores (an outside scheduler's are
-    not known here: counted as the local cores)."""
-    return args.workers or os.cpu_count() or 1
-
-
 # -- sweep-friction ----------------------------------------------------------------------
 def run_sweep(args: argparse.Namespace) -> int:
     forward = parse_range(args.forward, "--forward")
     backward = parse_range(args.backward, "--backward")
     params = params_from_args(args)
     n = len(forward) * len(backward)
-    check_run_length(args, params, n, workers=_workers(args))
+    check_run_length(args, params, n, workers=parallel.default_workers(args.workers))
     progress = progress_bar(f"sweep-friction ({n} simulations)", args.quiet)
     done = 0
 

@@ -135,12 +135,9 @@ def run_track(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - started
     out = args.out
     trace_csv, track_json, track_png = FILES
-    try:
-        write_trace(out / trace_csv, Trace(result.t_s, result.x_m["rear"], result.x_m["front"]))
-        outputs.write_json(out / track_json, summary(result, video, args.speedup, args.switch_on, side_m, height_m))
-        plot(out / track_png, result, frame, found, index, video.fps, args.switch_on, args.speedup)
-    except OSError as exc:
-        raise ConfigError(f"--out: cannot write {str(out)!r} ({exc.strerror or exc}); allowed: a writable folder") from None
+    write_trace(out / trace_csv, Trace(result.t_s, result.x_m["rear"], result.x_m["front"]))
+    outputs.write_json(out / track_json, summary(result, video, args.speedup, args.switch_on, side_m, height_m))
+    plot(out / track_png, result, frame, found, index, video.fps, args.switch_on, args.speedup)
     noise = ", ".join(f"{foot} {result.noise_m[foot] * 1e3:.3f} mm" for foot in FEET)
     print(f"tracked {len(result.frames)} of {result.frames_read} frames ({len(result.lost)} lost), scale "
           f"{result.scale_px_per_m * 1e-3:.3f} px/mm ({result.scale_source}), position noise {noise}; "

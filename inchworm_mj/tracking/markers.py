@@ -69,6 +69,12 @@ def ink_boxes(cells: np.ndarray, side_m: float) -> list[tuple[float, float, floa
     return boxes
 
 
+@lru_cache(maxsize=None)
+def marker_boxes(marker_id: int, side_m: float) -> tuple[tuple[float, float, float, float], ...]:
+    """:func:`ink_boxes` of marker ``marker_id`` at ``side_m`` (worked out once, drawn on every frame)."""
+    return tuple(ink_boxes(bits(marker_id), side_m))
+
+
 # -- finding markers ----------------------------------------------------------------------
 def _dictionary():
     import cv2
@@ -176,7 +182,7 @@ def draw(scene, model, data, side_m: float = SIDE_M) -> None:
         half, rot, pos = model.geom_size[g], data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]
         face = -half[1]
         _scene_box(scene, pos + rot @ (0.0, face - SHEET_M / 2, 0.0), rot, (half[0], SHEET_M / 2, half[2]), 1.0)
-        for x0, x1, z0, z1 in ink_boxes(bits(marker_id), side_m):
+        for x0, x1, z0, z1 in marker_boxes(marker_id, side_m):
             centre = ((x0 + x1) / 2, face - SHEET_M - INK_GAP_M - INK_M / 2, (z0 + z1) / 2)
             _scene_box(scene, pos + rot @ centre, rot, ((x1 - x0) / 2, INK_M / 2, (z1 - z0) / 2), 0.0)
 

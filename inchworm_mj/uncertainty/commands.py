@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -12,8 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from inchworm_mj import outputs, parallel
-from inchworm_mj.assets import model_file
-from inchworm_mj.errors import ConfigError
+from inchworm_mj.config import surface_tables
 from inchworm_mj.experiments.surfaces import DEFAULT_SURFACES, parse_surface_list
 from inchworm_mj.inputs import read_toml
 from inchworm_mj.options import (add_command, bounded, check_run_length, output_options, parallel_options,
@@ -41,28 +39,16 @@ def set_by_config(config: Path | None) -> list[str]:
     return [f"{s}.{k}" for s, t in tables.items() if isinstance(t, dict) for k in t]
 
 
-def check_out(out: Path) -> None:
-    """``--out`` made as a folder, or ConfigError (one line) when it cannot be: the command writes its log there as
-    it goes, not through a stage (:func:`inchworm_mj.outputs.staged`)."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out: {str(out)!r} is a file; allowed: a folder (it is made if missing)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"--out: cannot make {str(out)!r} ({exc.strerror or exc}); allowed: a folder this user "
-                          f"can write") from None
-
-
 def run_uncertainty(args: argparse.Namespace) -> int:
     names = parse_surface_list(args.surfaces or DEFAULT_SURFACES, args.surface_file)
     base = params_from_args(args, surface=names[0], cycles=args.cycles or DEFAULT_CYCLES)
-    tables = read_toml(args.surface_file or model_file("surfaces.toml"), "--surface-file")
+    tables = surface_tables(args.surface_file)
     prefixes = [s.strip() for s in args.inputs.split(",") if s.strip()] if args.inputs else None
     p = study.plan(base, tables, names, bands_for(args), args.method, args.samples, args.seed,
                    set_by_config(args.config), prefixes)
     rows = len(p.design.x)
-    check_run_length(args, base, rows * len(names), workers=args.workers or os.cpu_count() or 1)
-    check_out(args.out)
+    check_run_length(args, base, rows * len(names), workers=parallel.default_workers(args.workers))
+    outputs.check_out_folder(args.out, make=True)  # the log is written there as it goes, not through a stage
     progress = progress_bar(f"uncertainty ({rows} samples x {len(names)} surfaces)", args.quiet)
     start = time.perf_counter()
     logged, simulated = study.run(p, args.out, lambda done: parallel.task_runner(args.scheduler, args.workers, done),

@@ -29,7 +29,6 @@ class Input:
     low: float
     high: float
     whole: bool
-    source: str
     multiple: int = 1
 
     @property
@@ -56,7 +55,7 @@ def make_input(key: str, band: Band, base: Params) -> Input:
     """The input ``key`` sampled over ``band`` in a run of ``base``."""
     section, _, name = MULTIPLES.get(key, ".").partition(".")
     multiple = getattr(getattr(base, section), name) if name else 1
-    return Input(key, band.low, band.high, whole_number(key), band.source, multiple)
+    return Input(key, band.low, band.high, whole_number(key), multiple)
 
 
 def whole_number(key: str) -> bool:
@@ -89,9 +88,10 @@ def with_values(base: Params, tables: Mapping[str, dict], surface: str, values: 
     return params.replace_run(surface=surface_from_table(surface, table, params.sole))
 
 
-def check_band(key: str, band: Band, base: Params, tables: Mapping[str, dict], surface: str) -> None:
-    """ConfigError, one line naming the input, when an end of its band breaks the input's own rule (a negative
-    modulus, a friction coefficient below zero, ...), or when the band has no width."""
+def check_band(key: str, band: Band, base: Params, tables: Mapping[str, dict], surface: str) -> Input:
+    """The input ``key`` sampled over ``band`` (:func:`make_input`); ConfigError, one line naming the input, when an
+    end of its band breaks the input's own rule (a negative modulus, a friction coefficient below zero, ...), or when
+    the band has no width."""
     if not band.low < band.high:
         raise ConfigError(f"bands.{key}: low {band.low:g} equals high; allowed: low < high (to hold an input at a "
                           f"value, set it in --config)")
@@ -105,6 +105,7 @@ def check_band(key: str, band: Band, base: Params, tables: Mapping[str, dict], s
             with_values(base, tables, surface, {key: inp.value(value)})
         except ConfigError as exc:
             raise ConfigError(f"bands.{key}: {end} {value:g} is outside the input's limits ({exc})") from None
+    return inp
 
 
 def unread(key: str, params: Params, tables: Mapping[str, dict], surfaces: Sequence[str]) -> str | None:
@@ -147,6 +148,5 @@ def choose(bands: Mapping[str, Band], base: Params, tables: Mapping[str, dict], 
             held[key] = why
             continue
         surface = key.split(".")[1] if key.startswith(SURFACES + ".") else surfaces[0]
-        check_band(key, band, base, tables, surface)
-        sampled.append(make_input(key, band, base))
+        sampled.append(check_band(key, band, base, tables, surface))
     return sampled, held

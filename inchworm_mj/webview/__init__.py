@@ -5,7 +5,8 @@ with no display; the browser draws the scene in WebGL. Modules, one job each:
 
 - :mod:`.series`: the run's samples keyed by drive time (what the panel plots and shows while scrubbing);
 - :mod:`.heater`: the drive the panel switches on and off, validated like the command line's;
-- :mod:`.runs`: what is shown: a live :class:`~inchworm_mj.sim.Simulation` or a replayed ``trajectory.csv``;
+- :mod:`.live`, :mod:`.replay`: what is shown: a live :class:`~inchworm_mj.sim.Simulation` or a replayed
+  ``trajectory.csv``;
 - :mod:`.pose`: the robot's pose from a trajectory row (for the replay);
 - :mod:`.events`: the messages between the simulation thread and the viewer thread;
 - :mod:`.stepper`: the Studio simulation plugin that steps the run (pause, step, speed, reset);

@@ -33,8 +33,12 @@ class LiveRun:
         self.settings = DriveSettings.of(params)
         self.max_current_a = current_limit_a(params)
         self.heater = SwitchedDrive()
-        self.sim = Simulation(params, self.heater)
+        self._new_sim()
         self._state = np.empty(mujoco.mj_stateSize(self.sim.model, STATE))
+
+    def _new_sim(self) -> None:
+        """A new simulation settled on the floor, driven by the panel's heater."""
+        self.sim = Simulation(self.params, self.heater)
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -73,8 +77,8 @@ class LiveRun:
     def restart(self) -> None:
         """Start the run over: a new simulation settled on the floor, heater off."""
         self.close()
-        self.heater = SwitchedDrive()
-        self.sim = Simulation(self.params, self.heater)
+        self.heater.stop()
+        self._new_sim()
 
     def close(self) -> None:
         self.sim.close()

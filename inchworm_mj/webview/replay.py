@@ -18,6 +18,7 @@ import numpy as np
 from inchworm_mj.build import build_model
 from inchworm_mj.errors import ConfigError
 from inchworm_mj.inputs import read_columns, read_text
+from inchworm_mj.options import params_from_args
 from inchworm_mj.outputs import TRAJECTORY_COLUMNS
 from inchworm_mj.webview.heater import DriveSettings, current_limit_a
 from inchworm_mj.webview.pose import ArchFit
@@ -56,12 +57,10 @@ class ReplayRun:
     replay = True
 
     def __init__(self, args: argparse.Namespace, directory: Path) -> None:
-        from inchworm_mj.options import params_from_args
-
         summary = run_summary(directory)
         self.rows = read_trajectory(directory / "trajectory.csv")
         surface = args.surface or summary.get("surface")
-        self.params = params_from_args(argparse.Namespace(**(vars(args) | {"surface": surface})))
+        self.params = params_from_args(args, surface=surface)
         self.settings = DriveSettings(summary.get("drive", self.params.drive.mode),
                                       *(float(summary.get(k, d)) for k, d in
                                         (("current_a", self.params.run.current_a), ("duty", self.params.run.duty),
