@@ -2,14 +2,15 @@
 
 Prints, in one run:
 - the real-time factor of a full simulated cycle (sim s per wall s, recording at 10 Hz), best of
-  ``--cycles`` runs (the first run also pays numba's cache load), and the share of it spent at rest
-  (SMA intervals without physics steps);
-- the per-step cost of the robot with its per-step work (native soles and force-law ramp every
-  step, the SMA update, drive and contact points every ``contact.sma_step_s``; resting off, so every
-  step is taken) against the bare MuJoCo step of the same model with the callback off (SMA state,
-  spring law and feet frozen), measured alternately from the same mid-gait states, best of ``--repeats``;
+  ``--cycles`` runs, and the share of it spent at rest (drive intervals without physics steps);
+- the same cycle in plain MuJoCo: ``mj_step`` on the model alone, the plugins running the paper's drive themselves
+  (no rest-skipping, no Python between steps);
+- the per-step cost of the robot through ``Simulation.step`` (the plugins every step, the drive and the rest check
+  every ``contact.sma_step_s``; resting off, so every step is taken) against plain ``mj_step`` of the same model,
+  measured alternately from the same mid-gait states, best of ``--repeats``;
 - the same figures for a bare MuJoCo chain of the same size (8 bodies, a free joint and 4 hinges,
-  two box feet on a plane with normal-only contacts, one tendon actuator; no hook), resting;
+  two box feet on a plane with normal-only contacts, one tendon actuator; no plugin), resting: what the plugins
+  cost is the robot's step against it;
 - as a quoted reference, PyElastica 1.0 on the same work (measured on this machine by an earlier
   session, not re-run here): 105.8 s per 240 s cycle at dt 6e-5 (its own stability rule), 26.5 us per step.
 
@@ -27,6 +28,7 @@ import mujoco
 
 from inchworm_mj.core.config import load_params
 from inchworm_mj.core.sim import Simulation, simulate
+from inchworm_mj.export import scene_xml
 
 PYELASTICA_CYCLE_S = 105.8  # [measured] PyElastica 1.0, one 240 s cycle on this machine (issue 13)
 PYELASTICA_STEP_US = 26.5  # [measured] its cost per step at dt 6e-5 (issue 13)
@@ -81,10 +83,9 @@ def step_us(m: mujoco.MjModel, d: mujoco.MjData, steps: int) -> float:
 
 
 def robot_step_costs(params, t_s: float, steps: int, repeats: int) -> tuple[float, float]:
-    """(with the robot's per-step work, bare) us per step of the robot from drive time ``t_s``, best of
-    ``repeats``, alternating from the same state. "With": ``Simulation.step`` (native soles and force-law
-    ramp every step, the Python SMA update every ``contact.sma_step_s``); bare: ``mj_step`` with the
-    callback off (SMA state, force law and the soles' forces frozen)."""
+    """(through Simulation, plain mj_step) us per step of the robot from drive time ``t_s``, best of ``repeats``,
+    alternating from the same state. ``Simulation.step``: the plugins every step, the drive and the rest check in
+    Python every ``contact.sma_step_s``; plain: ``mj_step`` alone (the plugins, the heater current held)."""
     with Simulation(params) as sim:
         sim.advance_to(t_s)
         m, d = sim.model, sim.data
@@ -92,16 +93,13 @@ def robot_step_costs(params, t_s: float, steps: int, repeats: int) -> tuple[floa
         mujoco.mj_copyData(state, m, d)
         saved_steps = sim._steps
         full = bare = float("inf")
-        callback = mujoco.get_mjcb_control()
         for _ in range(repeats):
             start = time.perf_counter()
             sim.step(steps)
             full = min(full, (time.perf_counter() - start) / steps * 1e6)
             mujoco.mj_copyData(d, m, state)
             sim._steps = saved_steps
-            mujoco.set_mjcb_control(None)
             bare = min(bare, step_us(m, d, steps))
-            mujoco.set_mjcb_control(callback)
             mujoco.mj_copyData(d, m, state)
     return full, bare
 
@@ -110,14 +108,22 @@ def chain_step_cost(steps: int, repeats: int) -> tuple[float, int, int]:
     """(us per step, nbody, nv) of the bare chain, resting on the plane, best of ``repeats``."""
     m = mujoco.MjModel.from_xml_string(CHAIN_XML)
     d = mujoco.MjData(m)
-    saved = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(None)
-    try:
-        mujoco.mj_step(m, d, 1000)  # settle onto the floor
-        best = min(step_us(m, d, steps) for _ in range(repeats))
-    finally:
-        mujoco.set_mjcb_control(saved)
-    return best, m.nbody, m.nv
+    mujoco.mj_step(m, d, 1000)  # settle onto the floor
+    return min(step_us(m, d, steps) for _ in range(repeats)), m.nbody, m.nv
+
+
+def plain_cycle_s(params) -> tuple[float, float]:
+    """(wall s, crawl mm) of settling and one cycle of the exported scene in plain MuJoCo: ``mj_step`` alone."""
+    m = mujoco.MjModel.from_xml_string(scene_xml(params))
+    d = mujoco.MjData(m)
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
+    start = time.perf_counter()
+    mujoco.mj_step(m, d, int(round(params.run.settle_s / m.opt.timestep)))
+    mujoco.mj_forward(m, d)
+    x0 = float(d.subtree_com[root, 0])
+    mujoco.mj_step(m, d, int(round(CYCLE_S / m.opt.timestep)))
+    mujoco.mj_forward(m, d)
+    return time.perf_counter() - start, (float(d.subtree_com[root, 0]) - x0) * 1e3
 
 
 def main() -> None:
@@ -144,14 +150,17 @@ def main() -> None:
           f"({summary['displacement_mm_per_cycle']:.2f} mm/cycle); at rest (no physics steps) "
           f"{summary['rested_frac'] * 100:.0f} % of the cycle")
 
+    plain, crawl = min(plain_cycle_s(params) for _ in range(args.cycles))
+    print(f"the same cycle in plain MuJoCo (mj_step alone, the plugins driving): {plain:.2f} s wall -> real-time "
+          f"factor {CYCLE_S / plain:.0f} ({crawl:.2f} mm/cycle); rest-skipping saves {1 - best / plain:.0%}")
     with Simulation(params) as sim:
         nbody, nv = sim.model.nbody, sim.model.nv
     for label, t in (("heating, transforming", 18.0), ("hot hold", 40.0), ("cooling", 150.0)):
-        hook, bare = robot_step_costs(stepping, t, args.steps, args.repeats)
-        print(f"robot ({nbody} bodies, nv {nv}), {label} (t = {t:.0f} s): {hook:.1f} us/step with soles and SMA, "
-              f"{bare:.1f} us/step bare MuJoCo (callback off) -> overhead x{hook / bare:.2f}")
+        through, bare = robot_step_costs(stepping, t, args.steps, args.repeats)
+        print(f"robot ({nbody} bodies, nv {nv}), {label} (t = {t:.0f} s): {through:.1f} us/step through Simulation, "
+              f"{bare:.1f} us/step plain mj_step -> x{through / bare:.2f}")
     chain, cb, cv = chain_step_cost(args.steps, args.repeats)
-    print(f"bare MuJoCo chain of the same size ({cb} bodies, nv {cv}, no hook): {chain:.1f} us/step -> "
+    print(f"bare MuJoCo chain of the same size ({cb} bodies, nv {cv}, no plugin): {chain:.1f} us/step -> "
           f"a 240 s cycle at the robot's {step_ms:g} ms step in {chain * 1e-6 * steps_per_cycle:.2f} s (real-time factor "
           f"{CYCLE_S / (chain * 1e-6 * steps_per_cycle):.0f})")
     print(f"reference, quoted (not re-run): PyElastica 1.0, {PYELASTICA_CYCLE_S:.1f} s per 240 s cycle "

@@ -2,7 +2,7 @@
 
 Prints, best of ``--repeats`` fresh processes each: the wall time of ``python -c "import numpy, mujoco,
 matplotlib"``; the start-up of ``inchworm-mj simulate --cycles 1 --period 20`` (the process's wall time minus the
-run's own ``wall_s`` from its summary.json: imports, parsing, numba's cache loading, writing and plotting); their
+run's own ``wall_s`` from its summary.json: imports, loading the plugin library, parsing, writing and plotting); their
 ratio; and where the start-up goes, timed inside a fresh process phase by phase (the same work as the command,
 in its order). Usage: python benchmarks/bench_startup.py [--repeats 5]
 """
@@ -41,10 +41,9 @@ def phases(out: Path) -> dict[str, float]:
     import mujoco  # noqa: F401
     import numpy  # noqa: F401
     mark("import numpy, mujoco, matplotlib")
-    import numba  # noqa: F401
-    mark("import numba")
-    import inchworm_mj.core.native  # noqa: F401
-    mark("native step from numba's cache (numba's first use in the process)")
+    from inchworm_mj.core.plugin import load_plugins
+    load_plugins()
+    mark("the plugin library (mj_loadPluginLibrary)")
     from inchworm_mj import outputs
     from inchworm_mj.api import Run
     from inchworm_mj.cli import build_parser
@@ -79,7 +78,7 @@ def main() -> None:
     startups, parts = [], []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        for _ in range(args.repeats + 1):  # the first also fills numba's cache, if it was empty
+        for _ in range(args.repeats + 1):  # the first also warms the file cache
             total = wall([sys.executable, "-m", "inchworm_mj.cli", *SIMULATE, "--out", str(out)])
             startups.append(total - json.loads((out / "summary.json").read_text())["wall_s"])
         for _ in range(args.repeats):

@@ -2,7 +2,7 @@
 
 Prints the wall time of nine separate ``inchworm-mj simulate --cycles 1`` runs one after another (one
 core), of a 3 x 3 ``sweep-friction --cycles 1`` on 2 and on 1 local workers (cluster start-up, imports
-and numba's cache load included), the speed-up, and evaluations/s on 1 and 2 workers. ``--big`` also
+and the plugin library's loading included), the speed-up, and evaluations/s on 1 and 2 workers. ``--big`` also
 times the 9 x 9 sweep of 2 cycles. Usage: python benchmarks/bench_sweep.py [--big]
 """
 

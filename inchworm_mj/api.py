@@ -44,7 +44,8 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "compare_surfaces", "tribometer", "tune_friction", "uncertainty", "render", "track",
            "load_params", "surfaces", "Run", "SurfaceComparison", "Uncertainty", "Tracked", "Params", "Surface",
-           "ConfigError", "SimulationError", "OverTemperatureWarning"]  # inchworm_mj.__all__ too (it loads this on use)
+           "ConfigError", "SimulationError", "OverTemperatureWarning",
+           "load_plugins", "plugin_path"]  # inchworm_mj.__all__ too (it loads this on use)
 
 _DEFAULT_SURFACES = ("wood", "paper", "sandpaper")
 _FILES = {"--config": "config", "--surface-file": "surface_file"}  # the command line's file options: their argument
@@ -178,6 +179,23 @@ def surfaces(surface_file: str | Path | None = None) -> dict[str, Surface]:
 
     with _naming(_FILES):
         return {name: surface_from_table(name, table) for name, table in surface_tables(surface_file).items()}
+
+
+# -- the engine plugins --------------------------------------------------------------------------------------------
+def plugin_path() -> Path:
+    """The installed library of the project's MuJoCo engine plugins (``inchworm_mj/plugin/libinchworm_plugins.so``,
+    compiled from ``inchworm_mj/plugin/src/*.c`` by ``pip install``); an installation error when it was not built."""
+    from inchworm_mj.core.plugin import library_path
+
+    return library_path()
+
+
+def load_plugins() -> Path:
+    """Register the project's plugins with MuJoCo (``mujoco.mj_loadPluginLibrary``; once per process, however often
+    it is called), so that a model naming them loads; returns :func:`plugin_path`."""
+    from inchworm_mj.core.plugin import load_plugins as load
+
+    return load()
 
 
 # -- one run -------------------------------------------------------------------------------------------------------

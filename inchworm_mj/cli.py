@@ -37,7 +37,8 @@ COMMANDS = {
     "track": "inchworm_mj.tracking.commands",
     "bench-test": "inchworm_mj.experiments.bench",
     "compare-assembly": "inchworm_mj.experiments.assembly", "compare-models": "inchworm_mj.experiments.models",
-    "fit-sma": "inchworm_mj.fit.sma", "export-model": "inchworm_mj.export", "view": "inchworm_mj.viewer",
+    "fit-sma": "inchworm_mj.fit.sma", "export-model": "inchworm_mj.export", "plugin-path": "inchworm_mj.export",
+    "view": "inchworm_mj.viewer",
 }
 
 
@@ -100,7 +101,7 @@ def _terminate(signum: int, frame: object) -> None:
 
 def run() -> None:
     """The console script: :func:`main` (SIGTERM taken like Ctrl-C), then the process ends at once. The
-    interpreter's own teardown of numba's and matplotlib's objects would take 0.4 s more
+    interpreter's own teardown of matplotlib's and the other libraries' objects takes time
     (benchmarks/bench_startup.py); by the time ``main`` returns every file is closed and renamed into place and
     every worker stopped, so nothing is lost by skipping it."""
     signal.signal(signal.SIGTERM, _terminate)

@@ -20,7 +20,6 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from inchworm_mj.core import hooks
 from inchworm_mj.core.build import build_block_spec
 from inchworm_mj.core.contact import BristledFoot, check_block_step
 from inchworm_mj.core.friction import BACKWARD, FORWARD, SoleLaw
@@ -97,16 +96,17 @@ CREEP_DURATION_S = 60.0
 class FootBlock:
     """A foot block on the floor, settled, with one pulling force (N) along a unit direction.
 
-    Its foot is updated by the same per-step hook as the robot's (:mod:`inchworm_mj.core.hooks`), at
-    the same point of the step. Use it as a context manager (the hook is removed on exit).
+    Its sole is the robot's rear foot's sole plugin. Each step is MuJoCo's two halves: after the first (kinematics
+    and the sole's force) the pull of this step is set from the block's position, then the second integrates. Use it
+    as a context manager (a run reads as a block).
     """
 
     def __init__(self, params: Params, foot: str = "rear", settle_s: float = 0.5) -> None:
-        self.model = hooks.compile_with_hooks_off(build_block_spec(params).compile)
+        self.model = build_block_spec(params, foot).compile()
         self.data = mujoco.MjData(self.model)
         self.friction = params.surface.foot(foot)
         self.law = SoleLaw.from_params(params)
-        self.foot = BristledFoot(self.model, self.data, "rear", self.friction, self.law)
+        self.foot = BristledFoot(self.model, self.data, "rear", self.law)
         self._body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         self.weight_n = float(self.model.body_subtreemass[self._body]) * -self.model.opt.gravity[2]
         self._force_at: Callable[[float, float], float] = lambda t, x: 0.0
@@ -116,7 +116,6 @@ class FootBlock:
         self._com, self._xfrc = self.data.xipos[self._body], self.data.xfrc_applied[self._body]
         mujoco.mj_forward(self.model, self.data)
         check_block_step(self.law, float(self.model.body_mass[self._body]), float(self.model.opt.timestep))
-        hooks.install(self.data, self._step)
         self.origin = self.position()
         self.run(settle_s, lambda t, x: 0.0, (1.0, 0.0))
         self.origin = self.position()
@@ -125,29 +124,27 @@ class FootBlock:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        hooks.remove(self.data)
+        pass
 
     def position(self) -> np.ndarray:
         """Sole-centre position in the plane (m)."""
         return self._sole[:2].copy()
 
     def _step(self) -> None:
-        """Per-step hook: the sole's force (written by the foot), then this step's pull added (``force_n``):
-        the force F u in the plane at ``PULL_HEIGHT_M`` above the sole centre, and its moment r x F u about the
-        block's centre of mass."""
-        d = self.data
-        self.foot.update()
+        """One step: its first half (kinematics, the sole's force), this step's pull (``force_n``): the force F u
+        in the plane at ``PULL_HEIGHT_M`` above the sole centre, and its moment r x F u about the block's centre of
+        mass, then the second half."""
+        m, d = self.model, self.data
+        mujoco.mj_step1(m, d)
         sole = self._sole
         travel = (sole[0] - self.origin[0]) * self._direction[0] + (sole[1] - self.origin[1]) * self._direction[1]
         self.force_n = force = self._force_at(d.time - self._t0, travel)
         fx, fy = self._direction[0] * force, self._direction[1] * force
         com, xfrc = self._com, self._xfrc
         rx, ry, rz = sole[0] - com[0], sole[1] - com[1], sole[2] + PULL_HEIGHT_M - com[2]
-        xfrc[0] += fx
-        xfrc[1] += fy
-        xfrc[3] -= rz * fy
-        xfrc[4] += rz * fx
-        xfrc[5] += rx * fy - ry * fx
+        xfrc[0], xfrc[1], xfrc[2] = fx, fy, 0.0
+        xfrc[3], xfrc[4], xfrc[5] = -rz * fy, rz * fx, rx * fy - ry * fx
+        mujoco.mj_step2(m, d)
 
     def run(self, duration_s: float, force_at: Callable[[float, float], float], direction: tuple[float, float],
             every: int = 0) -> list[tuple[float, float, float, bool]]:
@@ -163,7 +160,8 @@ class FootBlock:
         done = 0
         while done < n:  # in chunks between samples: steps 1, 1 + every, 1 + 2 every, ... are sampled
             k = n - done if not every else 1 if done == 0 else min(every, n - done)
-            mujoco.mj_step(m, d, k)
+            for _ in range(k):
+                self._step()
             done += k
             if every and (done - 1) % every == 0:
                 rows.append((d.time - self._t0, self.force_n, float(np.dot(self.position() - self.origin, direction)),

@@ -1,10 +1,8 @@
-<!-- inchworm_mj robot on sandpaper, written by `inchworm-mj export-model`: the spring at its cold law; the SMA heater and the feet's sole hook are not in this file (the project runs them beside MuJoCo, see models/README.md) -->
+<!-- inchworm_mj robot on sandpaper, written by `inchworm-mj export-model`: load the project's plugin library first (`inchworm-mj plugin-path`; models/README.md); the heater runs 4 A for 60 s of every 240 s from t = 1 s -->
 <mujoco model="inchworm scene">
   <compiler angle="radian"/>
 
   <option integrator="implicitfast" cone="elliptic"/>
-
-  <size nuserdata="132" nkey="1"/>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>
@@ -30,6 +28,95 @@
     </default>
   </default>
 
+  <extension>
+    <plugin plugin="inchworm.sma">
+      <instance name="spring">
+        <config key="heat_capacity_j_k" value="1.9980952424977898"/>
+        <config key="latent_j" value="57.77049566122642"/>
+        <config key="conductance_w_k" value="0.0399718978244119"/>
+        <config key="surface_m2" value="0.0014804406601634037"/>
+        <config key="emissivity" value="0.4"/>
+        <config key="ambient_k" value="298.15"/>
+        <config key="resistance_martensite_ohm" value="0.4799999999999999"/>
+        <config key="resistance_austenite_ohm" value="0.6"/>
+        <config key="phase_change" value="1.0"/>
+        <config key="kinetics" value="tanaka"/>
+        <config key="austenite_start_k" value="341.15"/>
+        <config key="austenite_finish_k" value="351.15"/>
+        <config key="martensite_start_k" value="325.15"/>
+        <config key="martensite_finish_k" value="315.15"/>
+        <config key="stress_coeff_austenite_pa_k" value="8000000.0"/>
+        <config key="stress_coeff_martensite_pa_k" value="7100000.0"/>
+        <config key="stress_per_force_pa_n" value="28900660.698010337"/>
+        <config key="embedded" value="external"/>
+        <config key="sleeve_heat_capacity_j_k" value="0.0"/>
+        <config key="sleeve_wire_conductance_w_k" value="0.0"/>
+        <config key="sleeve_air_conductance_w_k" value="0.0"/>
+        <config key="sleeve_surface_m2" value="0.0"/>
+        <config key="sleeve_emissivity" value="0.0"/>
+        <config key="force_law" value="spring"/>
+        <config key="rate_martensite_n_m" value="400.0"/>
+        <config key="rate_austenite_n_m" value="933.3333333333334"/>
+        <config key="austenite_length_m" value="0.03"/>
+        <config key="martensite_set_m" value="0.02"/>
+        <config key="paper_a1" value="0.0"/>
+        <config key="paper_a2" value="0.0"/>
+        <config key="paper_a3" value="0.0"/>
+        <config key="paper_b1" value="0.0"/>
+        <config key="paper_b2" value="0.0"/>
+        <config key="paper_b3" value="0.0"/>
+        <config key="wire_area_m2" value="7.853981633974483e-07"/>
+        <config key="reference_length_m" value="0.05"/>
+        <config key="damping_n_s_m" value="0.5"/>
+        <config key="initial_martensite" value="0.99"/>
+        <config key="drive_current_a" value="4.0"/>
+        <config key="drive_period_s" value="240.0"/>
+        <config key="drive_on_s" value="60.0"/>
+        <config key="drive_start_s" value="1.0"/>
+      </instance>
+    </plugin>
+    <plugin plugin="inchworm.sole">
+      <instance name="rear_bristles">
+        <config key="geom" value="rear_foot"/>
+        <config key="site" value="rear_sole"/>
+        <config key="floor" value="floor"/>
+        <config key="rows_x_m" value="-0.004166666666666667 -0.0025 -0.0008333333333333332 0.0008333333333333337 0.0025 0.004166666666666667"/>
+        <config key="k_n_m" value="1.884955592153876 1.884955592153876 1.884955592153876 1.884955592153876 1.884955592153876"/>
+        <config key="w" value="0.152 0.176 0.2 0.22399999999999998 0.248"/>
+        <config key="static" value="0.625 0.6701219512195122 0.6475609756097561"/>
+        <config key="kinetic" value="0.5 0.5360975609756098 0.5180487804878049"/>
+        <config key="length_m" value="0.0015"/>
+        <config key="damping_time_s" value="0.01"/>
+        <config key="rate" value="0.02388619650467885"/>
+        <config key="ref_speed_m_s" value="0.001"/>
+        <config key="dwell" value="0.0"/>
+        <config key="heal_s" value="0.14"/>
+        <config key="memory_m" value="0.00014"/>
+        <config key="held_slip_m_s" value="1e-06"/>
+        <config key="settled_age_s" value="3600.0"/>
+      </instance>
+      <instance name="front_bristles">
+        <config key="geom" value="front_foot"/>
+        <config key="site" value="front_sole"/>
+        <config key="floor" value="floor"/>
+        <config key="rows_x_m" value="-0.004166666666666667 -0.0025 -0.0008333333333333332 0.0008333333333333337 0.0025 0.004166666666666667"/>
+        <config key="k_n_m" value="1.884955592153876 1.884955592153876 1.884955592153876 1.884955592153876 1.884955592153876"/>
+        <config key="w" value="0.152 0.176 0.2 0.22399999999999998 0.248"/>
+        <config key="static" value="0.625 0.6701219512195122 0.6475609756097561"/>
+        <config key="kinetic" value="0.5 0.5360975609756098 0.5180487804878049"/>
+        <config key="length_m" value="0.0015"/>
+        <config key="damping_time_s" value="0.01"/>
+        <config key="rate" value="0.02388619650467885"/>
+        <config key="ref_speed_m_s" value="0.001"/>
+        <config key="dwell" value="0.0"/>
+        <config key="heal_s" value="0.14"/>
+        <config key="memory_m" value="0.00014"/>
+        <config key="held_slip_m_s" value="1e-06"/>
+        <config key="settled_age_s" value="3600.0"/>
+      </instance>
+    </plugin>
+  </extension>
+
   <asset>
     <texture type="2d" colorspace="auto" name="surface" builtin="checker" rgb1="0.45 0.4 0.33" rgb2="0.414 0.368 0.3036" width="64" height="64"/>
     <texture type="2d" colorspace="auto" name="mm_grid" builtin="flat" mark="edge" rgb1="0.97 0.97 0.94" markrgb="0.45 0.45 0.45" width="16" height="16"/>
@@ -50,6 +137,7 @@
       <geom size="0.0006" pos="0.005625 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
       <site name="rear_sole" size="0.0055 0.0055 0.001" pos="0 0 -0.005" type="box" rgba="0 0 0 0"/>
       <site name="rear_anchor" size="0.0008" pos="0.005625 0 -0.001" rgba="0.8 0.8 0.8 1"/>
+      <plugin instance="rear_bristles"/>
       <body name="segment_1" pos="0.01 0 0.0075">
         <joint name="hinge_1" class="flex_hinge" stiffness="0.00216992" damping="2.16992e-05"/>
         <geom name="strip_1" class="silicone" size="0.005 0.005 0.0025" pos="0.005 0 0" type="box" density="1070"/>
@@ -70,6 +158,7 @@
                 <geom size="0.0006" pos="-0.005625 0 -0.001" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00119361"/>
                 <site name="front_sole" size="0.0055 0.0055 0.001" pos="0 0 -0.005" type="box" rgba="0 0 0 0"/>
                 <site name="front_anchor" size="0.0008" pos="-0.005625 0 -0.001"/>
+                <plugin instance="front_bristles"/>
               </body>
             </body>
           </body>
@@ -111,15 +200,6 @@
   </tendon>
 
   <actuator>
-    <general name="sma" tendon="sma_spring" ctrlrange="0 10" ctrllimited="true" forcelimited="true" forcerange="-1000 0" dyntype="user" actdim="4" biastype="affine" gainprm="0" biasprm="20.1856 -405.333 -0.5"/>
+    <plugin name="heater" tendon="sma_spring" ctrlrange="0 10" ctrllimited="true" forcelimited="true" forcerange="-1000 0" instance="spring"/>
   </actuator>
-
-  <sensor>
-    <contact geom1="rear_foot" num="4" data="force" name="rear_contact"/>
-    <contact geom1="front_foot" num="4" data="force" name="front_contact"/>
-  </sensor>
-
-  <keyframe>
-    <key name="cold" act="298.15 0.99 0 1"/>
-  </keyframe>
 </mujoco>

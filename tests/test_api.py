@@ -32,13 +32,14 @@ def test_each_api_name_is_typed_and_documented_with_units() -> None:
     and result type a docstring naming units."""
     functions = [n for n in inchworm_mj.__all__ if inspect.isfunction(getattr(inchworm_mj, n))]
     results = ["Run", "SurfaceComparison", "Uncertainty", "Tracked"]
-    assert len(functions) == 9 and set(results) <= set(inchworm_mj.__all__)
+    assert len(functions) == 11 and set(results) <= set(inchworm_mj.__all__)
+    quantities = [n for n in functions if n not in ("load_plugins", "plugin_path")]  # those two: a file's path
     for name in functions:
         sig = inspect.signature(getattr(inchworm_mj, name))
         assert sig.return_annotation is not inspect.Signature.empty, name
         missing = [p for p, v in sig.parameters.items() if v.annotation is inspect.Parameter.empty]
         assert not missing, f"{name}: {missing}"
-    for name in functions + results:
+    for name in quantities + results:
         doc = inspect.getdoc(getattr(inchworm_mj, name)) or ""
         assert UNITS.search(doc), f"{name}: no unit in its docstring"
     for name in inchworm_mj.__all__:
@@ -54,7 +55,7 @@ def test_the_unit_check_fails_a_docstring_without_units() -> None:
 
 
 def test_import_inchworm_mj_is_light_and_the_api_loads_on_use() -> None:
-    code = ("import sys, inchworm_mj; heavy = [m for m in ('mujoco', 'matplotlib', 'dask', 'numba', 'inchworm_mj.api') "
+    code = ("import sys, inchworm_mj; heavy = [m for m in ('mujoco', 'matplotlib', 'dask', 'inchworm_mj.api') "
             "if m in sys.modules]; inchworm_mj.load_params; print(heavy, 'inchworm_mj.api' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[] True"

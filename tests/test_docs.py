@@ -8,6 +8,7 @@ from __future__ import annotations
 import builtins
 import dataclasses
 import importlib
+import importlib.util
 import inspect
 import json
 import pkgutil
@@ -113,7 +114,7 @@ def test_the_readme_lists_the_keys_a_run_writes(tmp_path: Path) -> None:
 # -- module docstrings name what exists -------------------------------------------------------------
 NAMED = re.compile(r":(?:func|meth|class|mod|data|attr|exc|obj):`~?([^`]+)`|``([^`]+)``")
 DOTTED = re.compile(r"^\.?[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*(?:\(\))?$")
-FILE_SUFFIXES = {"csv", "json", "png", "gif", "mp4", "xml", "toml", "md", "py", "txt", "h", "c", "elf", "bin"}
+FILE_SUFFIXES = {"csv", "json", "png", "gif", "mp4", "xml", "toml", "md", "py", "txt", "h", "c", "elf", "bin", "so"}
 PLACEHOLDERS = {"section.key", "surfaces.NAME.key"}  # a docstring's name for any TOML key
 TABLES = {**{name: cls for name, cls in SECTIONS.items()},
           **typing.get_type_hints(ControlSettings), "params": Params}
@@ -177,8 +178,10 @@ def name_exists(module: ModuleType, name: str) -> bool:
 
 
 def package_modules() -> list[ModuleType]:
+    """The package's Python modules (not the plugin library, inchworm_mj/plugin/*.so, which pkgutil also lists: a
+    shared library's name is an extension module's)."""
     names = ["inchworm_mj"] + [m.name for m in pkgutil.walk_packages(inchworm_mj.__path__, "inchworm_mj.")]
-    return [importlib.import_module(name) for name in names]
+    return [importlib.import_module(name) for name in names if importlib.util.find_spec(name).origin.endswith(".py")]
 
 
 def docstring_names(doc: str) -> list[str]:
@@ -199,7 +202,7 @@ def test_the_docstring_name_check_tells_gone_names() -> None:
 
     assert docstring_names(":func:`kinetics.transform` and ``spring.max_temp_c``, ``summary.json``, ``--out``, "
                            "``square``, ``update()``") == ["kinetics.transform", "spring.max_temp_c", "update()"]
-    for name in ("kinetics.transform", "SmaModel.step", "inchworm_mj.core.sim.Simulation", "spring.max_temp_c",
+    for name in ("kinetics.heating_progress", "SmaModel.step", "inchworm_mj.core.sim.Simulation", "spring.max_temp_c",
                  "gait.cycles", "params.drive", "math.pi", "Simulation.advance_to", "Sleeve.surface_m2"):
         assert name_exists(model, name), name
     for name in ("kinetics.TransformationTemps", "SmaModel.force_line", "spring.max_temp_f", "nothing_here()",

@@ -1,5 +1,5 @@
-"""The shipped models/scene.xml and `inchworm-mj export-model`: standalone MJCF that plain MuJoCo loads,
-holding the same model the simulator builds."""
+"""The shipped models/scene.xml and `inchworm-mj export-model`: standalone MJCF that plain MuJoCo loads with the
+project's plugin library, holding the same model the simulator builds (tests/test_plugins.py runs it)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import pytest
 from inchworm_mj.core.build import build_model
 from inchworm_mj.cli import main
 from inchworm_mj.core.config import load_params
+from inchworm_mj.core.plugin import load_plugins
 from inchworm_mj.export import scene_xml
 
 REGENERATE = "regenerate it with `inchworm-mj export-model --out models` and commit it"
@@ -23,9 +24,14 @@ def test_shipped_scene_is_the_default_robot_as_built_now() -> None:
 
 
 def test_shipped_scene_loads_on_its_own_in_plain_mujoco() -> None:
+    """With the plugin library loaded: the heater's SMA instance and a sole on each foot, the cameras."""
+    load_plugins()
     with resources.as_file(resources.files("inchworm_mj.models").joinpath("scene.xml")) as path:
         m = mujoco.MjModel.from_xml_path(str(path))
-    assert m.nkey == 1 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "side") >= 0
+    heater = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
+    feet = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{name}_foot") for name in ("rear", "front")]
+    assert m.nplugin == 3 and m.actuator_plugin[heater] >= 0 and all(m.body_plugin[b] >= 0 for b in feet)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "side") >= 0
 
 
 @pytest.mark.parametrize("surface, assembly", [("wood", "external"), ("paper", "embedded")])
@@ -34,7 +40,13 @@ def test_exported_scene_is_the_simulated_model(tmp_path, surface, assembly) -> N
     assert main(["export-model", "--surface", surface, "--assembly", assembly, "--out", str(out)]) == 0
     exported = mujoco.MjModel.from_xml_path(str(out / "scene.xml"))
     built = build_model(load_params(overrides={"run": {"surface": surface}, "thermal": {"assembly": assembly}}))
-    assert exported.na == built.na == (5 if assembly == "embedded" else 4)  # SMA state incl. the sleeve's T
+    assert exported.npluginstate == built.npluginstate and exported.nplugin == built.nplugin == 3
+    # the plugins' config, every parameter, written exactly: the same but for the heater's drive (in the file, the
+    # run's square wave; built, ctrl)
+    attributes = [bytes(m.plugin_attr).split(b"\0") for m in (exported, built)]
+    differ = [(a, b) for a, b in zip(*attributes) if a != b]
+    assert len(attributes[0]) == len(attributes[1]) and len(differ) == 4 and all(b == b"0.0" for _, b in differ)
+    assert (b"embedded" if assembly == "embedded" else b"external") in attributes[0]
     assert (exported.nbody, exported.njnt) == (built.nbody, built.njnt)
     # to_xml writes numbers to about 6 significant digits
     np.testing.assert_allclose(mujoco.mj_getTotalmass(exported), mujoco.mj_getTotalmass(built), rtol=1e-5)
@@ -43,11 +55,11 @@ def test_exported_scene_is_the_simulated_model(tmp_path, surface, assembly) -> N
 
 
 def test_exported_robot_rests_on_the_floor_with_its_weight_carried_by_the_feet(tmp_path) -> None:
-    """Statics in plain MuJoCo (no Python hook): the floor's normal forces add up to m g."""
+    """Statics in plain MuJoCo (the plugins only; the heater is still off at 1 s): the floor's normal forces add up
+    to m g."""
     assert main(["export-model", "--out", str(tmp_path)]) == 0
     m = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
     d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
     mujoco.mj_step(m, d, int(1.0 / m.opt.timestep))
     force = np.zeros(6)
     normal = 0.0

@@ -56,7 +56,7 @@ def drive(sole: SoleLaw, path: list[tuple[float, float]], static=STATIC, kinetic
     forces = []
     for point in path:
         d = np.asarray(point) - last
-        fx, fy, _ = sole_step(z, age, sole.k, sole.w, static, kinetic, d[0], d[1], normal, dt, sole.rule(dt))
+        fx, fy, _ = sole_step(z, age, sole.k, sole.w, static, kinetic, d[0], d[1], normal, dt, sole.rule())
         forces.append((fx, fy))
         last = np.asarray(point, dtype=float)
     return np.array(forces)
@@ -132,7 +132,7 @@ def test_held_element_relaxes_logarithmically() -> None:
     z, age = np.array([[f0 / 10.0, 0.0]]), np.array([1e6])
     t, dt, out = 0.0, 1e-3, []
     for _ in range(20000):  # 20 s
-        fx, _, _ = sole_step(z, age, sole.k, sole.w, STATIC, KINETIC, 0.0, 0.0, N, dt, sole.rule(dt))
+        fx, _, _ = sole_step(z, age, sole.k, sole.w, STATIC, KINETIC, 0.0, 0.0, N, dt, sole.rule())
         t += dt
         out.append((t, -fx))
     for t, f in out[99::2000]:

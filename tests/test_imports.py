@@ -20,9 +20,11 @@ from inchworm_mj.cli import COMMANDS, build_parser
 
 
 def package_modules() -> dict[str, Path]:
-    """Every module of the installed package (wherever it was installed from), by name, with its source."""
+    """Every module of the installed package (wherever it was installed from), by name, with its source (the Python
+    modules: not the plugin library, inchworm_mj/plugin/*.so, which pkgutil lists too, as an extension module)."""
     names = ["inchworm_mj"] + [m.name for m in pkgutil.walk_packages(inchworm_mj.__path__, "inchworm_mj.")]
-    return {name: Path(importlib.util.find_spec(name).origin) for name in names}
+    found = {name: Path(importlib.util.find_spec(name).origin) for name in names}
+    return {name: path for name, path in found.items() if path.suffix == ".py"}
 
 
 def _is_type_checking(test: ast.expr) -> bool:
@@ -163,9 +165,10 @@ LAYER = {
     "data": """inchworm_mj core.errors core.assets core.inputs core.bounds core.params core.config glbackend control.settings bridge.protocol
                bridge.errors""",
     "physics": """core.sma.thermal core.sma.force core.sma.kinetics core.sma.spring core.sma.model core.sma.limits core.sma.cycle core.sma.bench core.sma.protection
+                  core.plugin
                   core.bristle core.friction core.drive core.sensor control.pid core.thermostat control.metrics control.tuning bridge.safety
                   bridge.emulator""",
-    "stepping": "core.hooks core.native core.contact core.actuator core.rest core.recording core.build core.sim",
+    "stepping": "core.contact core.actuator core.rest core.recording core.build core.sim",
     "services": "outputs parallel progress bridge.framelog bridge.keepalive bridge.wire bridge.requests bridge.transport",
     "analyses": """tribometer reduced fit.friction fit.sweep control.loop control.procedure control.gait
                    uncertainty.inputs uncertainty.analysis uncertainty.study bridge.mirror tracking.markers

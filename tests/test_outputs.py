@@ -18,7 +18,6 @@ import pytest
 from inchworm_mj import outputs
 from inchworm_mj.cli import main
 from inchworm_mj.core.config import load_params
-from inchworm_mj.core.errors import SimulationError
 from inchworm_mj.core.params import FootFriction
 from inchworm_mj.core.sim import simulate
 
@@ -59,12 +58,12 @@ def test_json_holds_no_nan_or_infinity(tmp_path) -> None:
         "rate": None, "cycle_s": None, "runs": [1.0, None]}
 
 
-def test_a_failure_in_the_native_step_stops_the_run() -> None:
-    """A sole whose coefficient is infinite divides by zero inside the per-step native rule: the run stops with
-    that error (it used to print "Exception ignored" and go on without the sole's force)."""
+def test_a_sole_the_plugin_cannot_run_is_refused_before_the_run() -> None:
+    """A sole whose coefficient is infinite (past the config file's checks) is refused by the sole plugin's own
+    config check, naming the attribute, before anything steps (it once divided by zero inside the step)."""
     p = load_params(overrides={"run": {"cycles": 1, "period_s": 20.0}})
     bad = FootFriction(static=(math.inf,) * 3, kinetic=(math.inf,) * 3)
-    with pytest.raises(SimulationError, match="rear foot's sole law failed"):
+    with pytest.raises(ValueError, match="inchworm.sole: config attribute 'static' is 'inf inf inf'; allowed: numbers"):
         simulate(dataclasses.replace(p, surface=dataclasses.replace(p.surface, rear=bad)))
 
 

@@ -47,17 +47,16 @@ def params():
 def test_a_tilted_foot_touches_with_the_rows_within_a_bristle_length(params, degrees: float) -> None:
     """A foot block posed on its front edge at a known pitch: its rows' heights are their distances from the edge
     times sin(pitch); those under 1.5 mm touch (all 6 flat, 5 at 10 degrees, 3 at asin 0.3, where the shares are
-    5/9, 3/9, 1/9, and 2 at 30 degrees); the sole's stiffness is theirs, 1/6 of 56.5 N/m a row."""
+    5/9, 3/9, 1/9, and 2 at 30 degrees); the sole's stiffness is theirs, 1/6 of 56.5 N/m a row. One step from the
+    pose, at rest: the sole plugin's shares and rows are those of the pose the step starts from."""
     model = build_block_spec(params).compile()
     data = mujoco.MjData(model)
-    foot = BristledFoot(model, data, "rear", params.surface.rear, SoleLaw.from_params(params))
+    foot = BristledFoot(model, data, "rear", SoleLaw.from_params(params))
     pitch = math.radians(degrees)
     data.qpos[:7] = [0.02, 0.0, (math.sin(pitch) + math.cos(pitch)) * FOOT_M / 2, math.cos(pitch / 2), 0.0,
                      math.sin(pitch / 2), 0.0]  # about +y: the front edge (x = +5 mm) down on the floor
-    mujoco.mj_forward(model, data)
-    foot.update()
+    mujoco.mj_step(model, data)
     heights, shares = tilted_geometry(math.sin(pitch))
-    assert foot.heights_m == pytest.approx(heights, abs=1e-12)
     assert foot.shares == pytest.approx(shares, abs=1e-12)
     touching = int(np.sum(heights < LENGTH))
     assert foot.rows_touching == touching == {0.0: 6, 10.0: 5, 30.0: 2}.get(degrees, 3)
@@ -83,7 +82,7 @@ def drive_rows(law: SoleLaw, path, shares: np.ndarray, dt: float) -> tuple[np.nd
     forces, out, sliding, last = np.zeros((len(shares), 2)), [], [], np.zeros(2)
     for point in path:
         moves = np.tile(np.asarray(point) - last, (len(shares), 1))
-        sliding.append(rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, moves, shares, N, dt, law.rule(dt),
+        sliding.append(rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, moves, shares, N, dt, law.rule(),
                                  forces))
         out.append(forces.sum(axis=0))
         last = np.asarray(point, dtype=float)
@@ -108,7 +107,7 @@ def test_a_flat_sole_is_the_untilted_sole_law(params) -> None:
     last, flat, flat_sliding = np.zeros(2), [], []
     for point in zigzag():
         d = np.asarray(point) - last
-        fx, fy, s = sole_step(z, age, law.k, law.w, STATIC, KINETIC, d[0], d[1], N, dt, law.rule(dt))
+        fx, fy, s = sole_step(z, age, law.k, law.w, STATIC, KINETIC, d[0], d[1], N, dt, law.rule())
         flat.append((fx, fy))
         flat_sliding.append(ROWS * s)
         last = np.asarray(point)
@@ -146,18 +145,18 @@ def test_a_lifted_row_carries_nothing_and_comes_back_fresh(params) -> None:
     forces, dt = np.zeros((2, 2)), 0.002
     for _ in range(50):  # 0.5 mm forward at 5 mm/s, both rows down
         rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, np.array([[1e-5, 0.0]] * 2), np.array([0.5, 0.5]), N,
-                  dt, law.rule(dt), forces)
+                  dt, law.rule(), forces)
     held = -forces[1, 0]
     assert held > 0.5 * 0.5 * KINETIC[0] * N
     for share in np.linspace(0.5, 0.005, 100):  # the second row rises: its share falls to 1 % of what it was
         rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, np.zeros((2, 2)), np.array([1 - share, share]), N, dt,
-                  law.rule(dt), forces)
+                  law.rule(), forces)
     assert -forces[1, 0] < 0.012 * held
     rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, np.zeros((2, 2)), np.array([1.0, 0.0]), N, dt,
-              law.rule(dt), forces)
+              law.rule(), forces)
     assert not forces[1].any() and not z[1].any() and not age[1].any()
     rows_step(z, age, law.row_k, law.w, STATIC, KINETIC, np.array([[0.0, 0.0], [1e-6, 0.0]]), np.array([0.5, 0.5]),
-              N, dt, law.rule(dt), forces)
+              N, dt, law.rule(), forces)
     damping = law.damping_time_s / dt
     assert -forces[1, 0] == pytest.approx(law.row_k.sum() * 1e-6 * (1 + damping), rel=1e-6)
 
@@ -183,7 +182,7 @@ def test_bend_fraction_is_the_largest_group_deflection_over_the_length() -> None
     params = load_params()
     model = build_model(params)
     data = mujoco.MjData(model)
-    foot = BristledFoot(model, data, "rear", params.surface.rear, SoleLaw.from_params(params))
+    foot = BristledFoot(model, data, "rear", SoleLaw.from_params(params))
     foot.z[2, 1] = (3e-4, -4e-4)
     foot.z[4, 0] = (1e-4, 0.0)
     assert foot.bend_frac == pytest.approx(5e-4 / params.sole.bristle_length_m, rel=1e-12)

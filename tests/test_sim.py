@@ -82,8 +82,8 @@ def test_blow_up_is_reported_with_the_parameter_to_change() -> None:
 
 
 def test_soles_advance_only_in_the_robots_own_steps() -> None:
-    """An ``mj_forward`` from outside (a viewer, dm_control's Physics) runs MuJoCo's callback too; it must
-    not move the soles' elements (they are armed step by step). A step of the robot does move them."""
+    """An ``mj_forward`` from outside (a viewer, dm_control's Physics) runs the plugins' compute too; it must
+    not move the soles' elements (the plugin commits its state only at the end of ``mj_step``). A step does."""
     import mujoco
 
     every_step = {"run": {"settle_s": 0.5}, "contact": {"rest_speed_m_s": 0.0}}  # steps taken even at rest
@@ -96,21 +96,6 @@ def test_soles_advance_only_in_the_robots_own_steps() -> None:
         assert all(np.array_equal(f.z, b) for f, b in zip(feet, before))
         sim.step(5)
         assert any(not np.array_equal(f.z, b) for f, b in zip(feet, before))
-
-
-def test_force_law_ramp_reaches_the_new_law_at_the_update_interval() -> None:
-    """The native ramp row moves the force law linearly from the last SMA update's to the new one's."""
-    from inchworm_mj.core import hooks
-    from inchworm_mj.core.actuator import ramp_row
-
-    target, start, end, progress = np.zeros(2), np.array([1.0, -2.0]), np.array([3.0, 2.0]), np.array([0.0, 4.0])
-    row = np.array([2, *(a.ctypes.data for a in (target, start, end, progress))], dtype=np.int64)
-    seen = []
-    for _ in range(5):
-        ramp_row(row)
-        seen.append(target.copy())
-    assert np.allclose(seen, [[1.5, -1.0], [2.0, 0.0], [2.5, 1.0], [3.0, 2.0], [3.0, 2.0]], rtol=0, atol=1e-15)
-    assert hooks.float_array(row[1], (2,)).tolist() == target.tolist()
 
 
 WOOD = {"run": {"cycles": 1, "surface": "wood"}}
@@ -169,7 +154,7 @@ def test_a_body_let_go_is_not_at_rest() -> None:
         assert all(np.allclose(f.age, a + interval, rtol=0, atol=1e-9) for f, a in zip(sim.feet, before[1]))
         assert sim.data.time == pytest.approx(before[2] + interval, abs=1e-12)
         assert sim.rested_s == pytest.approx(interval, abs=1e-12)
-        assert sim.rest.continues()  # the soles' forces crept by at most contact.rest_force_n
+        assert sim.rest.resting  # kept at rest: the soles' forces crept by at most contact.rest_force_n
         mujoco.mj_resetData(sim.model, sim.data)  # the initial pose, still, above the floor
         mujoco.mj_forward(sim.model, sim.data)
         assert np.max(np.abs(sim.data.qvel)) == 0.0

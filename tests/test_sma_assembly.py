@@ -60,10 +60,9 @@ def test_embedded_cycles_slower_than_external(current_a, factor) -> None:
 def test_embedded_robot_carries_the_sleeve_temperature() -> None:
     p = load_params(overrides={"thermal": {"assembly": "embedded"}, "run": {"settle_s": 0.2}})
     with Simulation(p, Constant(4.0)) as sim:
-        adr = int(sim.model.actuator_actadr[sim.spring.index])
-        assert sim.model.actuator_actnum[sim.spring.index] == 5
+        assert len(sim.spring.state()) == 5  # T, xi, the fronts and the sleeve's T
         sim.advance_to(10.0)
-        wire, sleeve = sim.data.act[adr], sim.data.act[adr + 4]
+        wire, sleeve = sim.spring.state()[0], sim.spring.state()[4]
         assert wire > sleeve > p.thermal.ambient_k + 1.0
 
 

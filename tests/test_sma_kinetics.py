@@ -1,12 +1,13 @@
 """Phase kinetics (Tanaka and Liang-Rogers): property tests over arbitrary temperature histories.
 
-Each history is walked with :func:`transform`, carrying the fraction and the branch fronts
-the way the simulator's state does.
+Each history is walked with :func:`transform` (the shipped C kinetics, ``SmaModel.transform``), carrying the
+fraction and the branch fronts the way the simulator's state does.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import pytest
@@ -18,9 +19,22 @@ from inchworm_mj.core.config import load_params
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.core.params import KINETIC_LAWS as LAWS
 from inchworm_mj.core.params import SpringParams
-from inchworm_mj.core.sma.kinetics import INITIAL_MARTENSITE, cooling_progress, heating_progress, transform
+from inchworm_mj.core.sma.kinetics import INITIAL_MARTENSITE, cooling_progress, heating_progress
+from inchworm_mj.core.sma.model import SmaModel
 
 P = load_params().spring
+THERMAL = load_params().thermal
+
+
+@functools.lru_cache(maxsize=None)
+def model_of(tt: SpringParams) -> SmaModel:
+    return SmaModel.from_params(tt, THERMAL)
+
+
+def transform(xi: float, heat_front: float, cool_front: float, temp_k: float, stress_pa: float,
+              tt: SpringParams) -> tuple[float, float, float]:
+    """The package's kinetics (the C law) for the spring ``tt``."""
+    return model_of(tt).transform(xi, heat_front, cool_front, temp_k, stress_pa)
 TTS = {law: dataclasses.replace(P, kinetics=law) for law in LAWS}
 TT = TTS["tanaka"]
 temps = st.floats(min_value=273.15, max_value=450.0)

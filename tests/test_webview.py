@@ -37,6 +37,13 @@ PAPER = DriveSettings("square", 4.0, 0.25, 240.0)  # the paper's drive: 4 A, 60 
 LOOPBACK_HEX = "0100007F"  # 127.0.0.1 as /proc/net/tcp writes it (little-endian hex)
 
 
+def sma_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The heater's SMA plugin state in ``data``: T (K), xi, ..."""
+    heater = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
+    adr = int(model.plugin_stateadr[model.actuator_plugin[heater]])
+    return data.plugin_state[adr:adr + int(model.plugin_statenum[model.actuator_plugin[heater]])]
+
+
 def row(**values: float) -> np.ndarray:
     r = np.zeros(len(COLUMNS))
     for name, v in values.items():
@@ -169,7 +176,7 @@ def test_the_stepper_runs_the_projects_simulation_with_the_panels_drive(headless
     temp = rows[:, COLUMNS.index("sma_temp_k")]
     assert temp[0] == pytest.approx(AMBIENT_K) and temp[-1] > AMBIENT_K + 20.0
     # Studio's data (what it streams and records) carries the SMA state: act = [T, xi, ...]
-    assert headless.stepper.data.act[0] == temp[-1] and headless.stepper.data.time == t
+    assert sma_state(headless.stepper.model, headless.stepper.data)[0] == temp[-1] and headless.stepper.data.time == t
     status = headless.snapshots[RunStatusSnapshot]
     assert status.heating and status.settings == PAPER and status.error == ""
 
@@ -211,9 +218,10 @@ def test_scrubbing_shows_a_recorded_frame_with_its_sma_state_and_run_goes_on_fro
     series.extend(headless.samples())
     sample = series.at(shown_t)
     assert sample[0] == pytest.approx(shown_t, abs=1e-9)  # the panel has that frame's sample
-    assert data.act[0] == sample[COLUMNS.index("sma_temp_k")]  # and Studio's frame its SMA state
-    assert data.act[1] == sample[COLUMNS.index("martensite_frac")]
-    assert data.act[0] < headless.run.sim.sma_temp_k - 1.0  # an earlier, cooler state than the live one
+    sma = sma_state(headless.stepper.model, data)
+    assert sma[0] == sample[COLUMNS.index("sma_temp_k")]  # and Studio's frame its SMA state
+    assert sma[1] == sample[COLUMNS.index("martensite_frac")]
+    assert sma[0] < headless.run.sim.sma_temp_k - 1.0  # an earlier, cooler state than the live one
     headless.send(messages.StepControlSnapshot(pause_state=sim.PauseState.UNPAUSED))
     headless.sync(3)
     assert headless.stepper.data.time > live_t and headless.snapshots[sim_history.SimHistorySnapshot].index == 0
@@ -284,7 +292,8 @@ def test_the_replayed_pose_has_the_recorded_feet_and_span_and_the_simulated_arch
         truth.qpos[:] = qpos[k]
         mujoco.mj_kinematics(model, truth)
         worst_body = max(worst_body, float(np.max(np.abs(data.xpos[1:] - truth.xpos[1:]))))
-        assert data.act[0] == r[COLUMNS.index("sma_temp_k")] and data.ctrl[0] == r[COLUMNS.index("current_a")]
+        assert sma_state(model, data)[0] == r[COLUMNS.index("sma_temp_k")]
+        assert data.ctrl[0] == r[COLUMNS.index("current_a")]
     assert worst_site < 2e-6  # the recorded sole centres (m)
     assert worst_body < 0.5e-3  # every body within half a millimetre of the simulated one (m)
     assert result.summary()["min_martensite_frac"] < 0.1  # the run did arch the body

@@ -1,13 +1,11 @@
-"""MuJoCo glue of the SMA spring: its tendon actuator's state, heater current and force law.
+"""MuJoCo glue of the SMA spring: the heater's plugin config, and a view of its state.
 
-The SMA state act = [T (K), xi, kinetic fronts (embedded: + T_sleeve)] lives in the actuator's activations, the
-heater current in its ``ctrl``; :meth:`SpringActuator.update` advances the state over an SMA interval by
-:meth:`~inchworm_mj.core.sma.model.SmaModel.step` (an explicit step; MuJoCo's own act_dot stays 0) and gives
-the force law at the new state, affine in the tendon length L (the spring law tension = k(xi) (L - L_A - xi
-delta_L) exactly, eq. 7 as its tangent at the current L). The law goes into the actuator's affine bias with the
-spring's damping, reached over the interval's steps by a linear ramp from the previous law (native:
-:func:`ramp_row`), or at once while the robot rests. MuJoCo evaluates it at every physics step's length, and
-``forcerange`` clamps it to tension (connectors cannot push, a slack spring does not damp).
+The heater is the actuator ``heater`` on the tendon ``sma_spring``, backed by the engine plugin "inchworm.sma"
+(``inchworm_mj/plugin/src/sma_plugin.c``): its ``ctrl`` is the heater current (A); every physics step the plugin
+gives the spring's tension at the tendon's length from its state (the spring law tension = k(xi) (L - L_A - xi
+delta_L), or eq. 7), with the spring's damping while taut, as the actuator's force (``forcerange`` keeps it a
+tension: connectors cannot push), and advances the state [T (K), xi, kinetic fronts, T_sleeve (K)] over the step at
+that current and the wire stress of that tension (:meth:`~inchworm_mj.core.sma.model.SmaModel.step`, the same C).
 """
 
 from __future__ import annotations
@@ -15,48 +13,61 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from inchworm_mj.core import hooks
-from inchworm_mj.core.friction import _native
-from inchworm_mj.core.sma import force as force_law
+from inchworm_mj.core.params import Params
+from inchworm_mj.core.sma.kinetics import INITIAL_MARTENSITE
 from inchworm_mj.core.sma.model import SmaModel
+
+CURRENT, TENSION, STATE_SIZE = 5, 6, 7  # the SMA plugin's state after the law's five (plugins.h: SMA_CURRENT ...)
+
+
+def sma_config(sma: SmaModel, params: Params, drive_in_model: bool) -> dict[str, str]:
+    """The "inchworm.sma" plugin's config attributes: the spring's constants, its damping, the martensite fraction
+    it starts at, and the drive: ``ctrl`` (``drive_in_model`` False), or the run's square wave from ``run.settle_s``
+    on (the plugin switches the heater itself)."""
+    run = params.run
+    drive = (run.current_a, run.period_s, run.duty * run.period_s, run.settle_s) if drive_in_model else (0, 0, 0, 0)
+    return {**sma.plugin_config(), "damping_n_s_m": repr(float(params.spring.damping_n_s_m)),
+            "initial_martensite": repr(INITIAL_MARTENSITE),
+            **{key: repr(float(value)) for key, value in
+               zip(("drive_current_a", "drive_period_s", "drive_on_s", "drive_start_s"), drive)}}
 
 
 class SpringActuator:
-    """The tendon actuator ``sma`` on the tendon ``sma_spring`` of ``model``/``data``, driven by ``sma``."""
+    """The heater ``heater`` of ``model``/``data`` on the tendon ``sma_spring``: a view of its plugin's state."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sma: SmaModel, damping_n_s_m: float,
-                 ramp_steps: int, martensite: float) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sma: SmaModel) -> None:
         self.sma = sma
-        self.index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "sma")
+        self.index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
         self._tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "sma_spring")
-        self._adr = int(model.actuator_actadr[self.index])
-        self._end = self._adr + sma.state_size  # T, xi, kinetic fronts (and the embedded sleeve's T)
-        data.act[self._adr:self._end] = sma.initial_state(martensite)
+        instance = int(model.actuator_plugin[self.index])
+        adr, size = int(model.plugin_stateadr[instance]), int(model.plugin_statenum[instance])
+        if size != STATE_SIZE:
+            raise RuntimeError(f"the SMA plugin holds {size} numbers; this package reads {STATE_SIZE} (a plugin "
+                               f"library of another version)")
         # views into fixed buffers, made once (each attribute access builds a new view)
-        self._act, self._ctrl = data.act, data.ctrl
-        self._length, self._force, self._ten_length = data.actuator_length, data.actuator_force, data.ten_length
-        self._bias = model.actuator_biasprm[self.index]
-        self._bias[2] = -damping_n_s_m  # force -= c dL/dt while taut (implicit in implicitfast)
-        # the force law's ramp: bias[0:2] from _law_from to _law_to over the interval, _ramp = [steps done, steps]
-        self._law_from, self._law_to = self._bias[:2].copy(), self._bias[:2].copy()
-        self._ramp = np.array([0.0, float(ramp_steps)])
+        self._state: np.ndarray = data.plugin_state[adr:adr + size]
+        self._ctrl, self._force, self._ten_length = data.ctrl, data.actuator_force, data.ten_length
 
-    # -- state ---------------------------------------------------------------------------
     @property
     def current_a(self) -> float:
-        return float(self._ctrl[self.index])
+        """The heater current (A) of the last step."""
+        return float(self._state[CURRENT])
+
+    @current_a.setter
+    def current_a(self, value: float) -> None:
+        self._ctrl[self.index] = value
 
     @property
     def temp_k(self) -> float:
-        return float(self._act[self._adr])
+        return float(self._state[0])
 
     @property
     def martensite_frac(self) -> float:
-        return float(self._act[self._adr + 1])
+        return float(self._state[1])
 
     @property
     def force_n(self) -> float:
-        """Spring tension (N) of the last step."""
+        """Spring tension (N) of the last step, with its damping."""
         return -float(self._force[self.index])
 
     @property
@@ -65,52 +76,10 @@ class SpringActuator:
         return float(self._ten_length[self._tendon])
 
     def state(self) -> list[float]:
-        return self._act[self._adr:self._end].tolist()
+        """The SMA state: T (K), xi, the kinetic fronts (and the embedded sleeve's T, K)."""
+        return self._state[:self.sma.state_size].tolist()
 
-    # -- the SMA update ------------------------------------------------------------------
-    def update(self, segments: list[tuple[float, float]]) -> tuple[float, float, float]:
-        """Advance the SMA state over an interval of ``segments`` (current A, duration s) in turn (a drive that
-        switches inside the interval gives one per part); the new force law (offset N, rate N/m: force = offset +
-        rate L, <= 0) and the actuator length L (m) it is to be evaluated at. ``ctrl`` holds the first segment's
-        current. The wire's stress over the interval is the tension at its start (length rate 0): the rate carries
-        the body's vibration (tens of Hz), which extrapolated over the interval would shake the transformation."""
-        self._ctrl[self.index] = segments[0][0]
-        length = float(self._length[self.index])
-        state = self.state()
-        for current_a, duration_s in segments:
-            state = self.sma.step(state, current_a, length, 0.0, duration_s)
-        self._act[self._adr:self._end] = state
-        return (*force_law.affine_bias(*self.sma.tension_line(length, state[0], state[1]), length), length)
+    def tension_n(self) -> float:
+        """The spring's tension (N, >= 0, without damping) at its present length and state."""
+        return self.sma.force(self.length_m, self.martensite_frac, self.temp_k)
 
-    def applied_force(self, length_m: float) -> float:
-        """The force (N, <= 0) of the law the actuator applies now, at ``length_m``."""
-        applied, rate_applied = self._bias[:2].tolist()
-        return min(0.0, applied + rate_applied * length_m)
-
-    def apply_now(self, offset: float, rate: float) -> None:
-        """Apply a force law at once (nothing steps with it: the robot rests)."""
-        self._bias[0], self._bias[1] = offset, rate
-
-    def ramp_to(self, offset: float, rate: float) -> None:
-        """Ramp from the applied law to this one over the next interval's steps."""
-        self._law_from[:] = self._bias[:2]
-        self._law_to[0], self._law_to[1] = offset, rate
-        self._ramp[0] = 0.0
-
-    def ramp_payload(self) -> tuple[list[int], tuple[np.ndarray, ...]]:
-        """The payload of the native ramp row (:func:`ramp_row`), and the buffers it points into."""
-        buffers = (self._bias, self._law_from, self._law_to, self._ramp)
-        return [2, *(a.ctypes.data for a in buffers)], buffers
-
-
-@_native(cache=True)
-def ramp_row(r: np.ndarray) -> None:
-    """One step of a linear ramp (payload ``[n, target, start, end, progress]``): progress = [done, steps]
-    gains a step and the n values at ``target`` become start + (end - start) done / steps."""
-    n = r[0]
-    target, start, end = hooks.float_array(r[1], (n,)), hooks.float_array(r[2], (n,)), hooks.float_array(r[3], (n,))
-    progress = hooks.float_array(r[4], (2,))
-    progress[0] = min(progress[0] + 1.0, progress[1])
-    f = progress[0] / progress[1]
-    for i in range(n):
-        target[i] = start[i] + (end[i] - start[i]) * f

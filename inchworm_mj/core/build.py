@@ -18,9 +18,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from inchworm_mj.core import hooks
+from inchworm_mj.core.actuator import sma_config
 from inchworm_mj.core.assets import model_file
+from inchworm_mj.core.contact import sole_config
 from inchworm_mj.core.errors import ConfigError
+from inchworm_mj.core.friction import SoleLaw
+from inchworm_mj.core.plugin import load_plugins
 from inchworm_mj.core.params import Params
 from inchworm_mj.core.sma.model import SmaModel
 from inchworm_mj.core.sma.spring import geometry
@@ -88,7 +91,9 @@ def layout(p: Params) -> BodyLayout:
 
 
 def _template() -> mujoco.MjSpec:
-    """The MJCF template (``models/template/``: scene.xml including inchworm.xml), read as package data."""
+    """The MJCF template (``models/template/``: scene.xml including inchworm.xml), read as package data (it names the
+    project's plugins, so their library is loaded first)."""
+    load_plugins()
     return mujoco.MjSpec.from_string(model_file("template/scene.xml").read_text(encoding="utf-8"),
                                      include={"inchworm.xml": model_file("template/inchworm.xml").read_bytes()})
 
@@ -122,24 +127,35 @@ def _setup_rear_foot(spec: mujoco.MjSpec, p: Params) -> tuple[mujoco.MjsBody, np
     return rear, rear_origin
 
 
-def build_block_spec(p: Params) -> mujoco.MjSpec:
-    """A lone foot block on the surface (the virtual tribometer): the robot's rear foot alone.
+def build_block_spec(p: Params, foot: str = "rear") -> mujoco.MjSpec:
+    """A lone foot block on the surface (the virtual tribometer): the robot's rear foot alone, with the sole and the
+    surface's coefficients of the robot's foot ``foot``.
 
-    It keeps the foot's geometry, contact and sensors; the spring, body and front foot are removed.
+    It keeps the foot's geometry, contact and sole; the spring, body and front foot are removed.
     """
     spec = _template()
     _setup_rear_foot(spec, p)
-    spec.delete(spec.actuator("sma"))
+    spec.delete(spec.actuator("heater"))
     spec.delete(spec.tendon("sma_spring"))
     spec.delete(spec.site("rear_anchor"))
-    spec.delete(spec.sensor("front_contact"))
+    _add_sole(spec, p, "rear", foot)
     return spec
 
 
-def build_spec(p: Params) -> mujoco.MjSpec:
-    """The parameterised MjSpec of scene + robot (not yet compiled)."""
+def _add_sole(spec: mujoco.MjSpec, p: Params, name: str, coefficients_of: str) -> None:
+    """The foot ``name``'s bristled sole, with the surface's coefficients of the foot ``coefficients_of``: an
+    "inchworm.sole" plugin instance (``{name}_bristles``) on its body."""
+    spec.activate_plugin("inchworm.sole")
+    plugin = spec.add_plugin(name=f"{name}_bristles", plugin_name="inchworm.sole", active=True)
+    plugin.config = sole_config(SoleLaw.from_params(p), p.surface.foot(coefficients_of), name)
+    spec.body(f"{name}_foot").plugin = plugin
+
+
+def build_spec(p: Params, drive_in_model: bool = False) -> mujoco.MjSpec:
+    """The parameterised MjSpec of scene + robot (not yet compiled). The heater's current is its ``ctrl``; with
+    ``drive_in_model`` the SMA plugin switches it itself, the drive's square wave from ``run.settle_s`` on (a
+    model that crawls in any MuJoCo host: ``export-model``)."""
     spec = _template()
-    spec.nuserdata = hooks.USERDATA_WORDS  # the robot's native rows live in its MjData's userdata
     lay = layout(p)
     a, t, L, w = p.feet.size_m, p.body.thickness_m, p.body.length_m, p.body.width_m
     z_bot, z_top = a, a + t
@@ -202,7 +218,9 @@ def build_spec(p: Params) -> mujoco.MjSpec:
         # half the spring's weight hangs on each connector
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0006], pos=pos, mass=spring_mass / 2,
                       contype=0, conaffinity=0, rgba=[0.75, 0.75, 0.78, 1])
-    spec.actuator("sma").actdim = SmaModel.from_params(s, p.thermal).state_size  # SMA state incl. kinetic memory
+    for name in ("rear", "front"):
+        _add_sole(spec, p, name, name)
+    next(q for q in spec.plugins if q.name == "spring").config = sma_config(SmaModel.from_params(s, p.thermal), p, drive_in_model)
     tendon = spec.tendon("sma_spring")  # coil-bind: a close-wound spring cannot pull shorter than L_A
     tendon.limited, tendon.range = mujoco.mjtLimited.mjLIMITED_TRUE, [s.austenite_length_m, 1.0]
     tendon.solref_limit = [c.contact_timeconst_s, 1.0]

@@ -1,24 +1,19 @@
-"""MuJoCo glue for one bristled foot: its rows of bristles, their normal load and the sole's force.
+"""MuJoCo glue for the bristled feet: the sole plugin's config from the law, a foot's view of its state, and the
+time step the soles' explicit force allows.
 
-The law is :func:`inchworm_mj.core.friction.rows_step` (pure, Maxwell-slip elements in rows of bristles). MuJoCo
-carries only the foot's normal contact (the foot geom has ``condim`` 1 and contact priority, so its contacts
-have no friction rows and need no noslip pass); the sole's tangential force comes from the law and is applied
-here, each step, as an external force (``xfrc_applied`` of the foot body, with its moment about the centre of
-mass).
+The law is :mod:`inchworm_mj.core.friction`'s (Maxwell-slip elements in rows of bristles); MuJoCo runs it every step
+as the engine plugin "inchworm.sole" on each foot body (``inchworm_mj/plugin/src/sole_plugin.c``). MuJoCo carries
+only the foot's normal contact (the foot geom has ``condim`` 1 and contact priority, so its contacts have no friction
+rows and need no noslip pass); the sole's tangential force is the plugin's passive force on the foot.
 
-The sole (the foot box's bottom face) carries rows of bristles across the crawl direction, each at a fixed
-point of the foot (its middle, on the face). Per step (inside the per-step hook, after collision detection,
-before the solve): each row's point is placed by the foot's pose; its height over the surface against the
-bristle length decides whether it touches and how much of the normal load it takes
-(:func:`inchworm_mj.core.friction.row_shares`); it moves with the foot's material point there, v + w x r, over one
-step; the law updates each touching row's elements with that displacement and its share of the last steps'
-normal load (the foot's ``contact`` sensor, lagged), and each row's force acts at its point. A foot that tips
-onto an edge lifts its far rows and pivots on the near ones, whose points then hardly move.
-
-One way to run the step, :func:`step_foot_row` on the foot's row of buffer addresses
-(:meth:`BristledFoot.row`), called two ways: from the robot's native callback (its rows in the MjData's
-words, :mod:`inchworm_mj.core.hooks`; no Python per step), or by :meth:`BristledFoot.update` from a
-Python hook (the tribometer).
+The sole (the foot box's bottom face) carries rows of bristles across the crawl direction, each at a fixed point of
+the foot (its middle, on the face). Per step, in MuJoCo's passive forces: each row's point is placed by the foot's
+pose; its height over the surface against the bristle length decides whether it touches and how much of the normal
+load it takes; it moves with the foot's material point there, v + w x r, over one step; the law updates each
+touching row's elements with that displacement and its share of the tips' normal load (the foot's contact normal
+force, lagged through the bristles' retardation time), and each row's force acts at its point. The state (the
+elements' deflections and contact ages, the rows' shares, the tips' load, and the last step's counts and force) is
+the plugin's, in the MjData's ``plugin_state``: :class:`BristledFoot` reads it.
 """
 
 from __future__ import annotations
@@ -28,12 +23,33 @@ import math
 import mujoco
 import numpy as np
 
-from inchworm_mj.core import hooks
 from inchworm_mj.core.errors import ConfigError
-from inchworm_mj.core.friction import SoleLaw, _native, row_shares, rows_step
+from inchworm_mj.core.friction import SoleLaw
 from inchworm_mj.core.params import FootFriction
 
 SETTLED_AGE_S = 3600.0  # the tips' contacts when a run starts: set down an hour ago (a dwell peak, if on, fully regained)
+# the sole plugin's state after the rows' elements and shares (plugins.h: SOLE_LOAD ...)
+LOAD, SLIDING, TOUCHING, FORCE_X, FORCE_Y, TAIL = range(6)
+
+
+def numbers(values) -> str:
+    """Numbers as a plugin config value: space-separated, each exactly (repr)."""
+    return " ".join(repr(float(v)) for v in np.atleast_1d(values))
+
+
+def sole_config(law: SoleLaw, friction: FootFriction, name: str) -> dict[str, str]:
+    """The "inchworm.sole" plugin's config attributes for the foot ``name`` (geom ``{name}_foot``, site
+    ``{name}_sole``, on the plane ``floor``): the law's rows and elements (each row's share of the stiffness), the
+    surface's coefficients for this foot and the tips' rate law."""
+    return {
+        "geom": f"{name}_foot", "site": f"{name}_sole", "floor": "floor",
+        "rows_x_m": numbers(law.rows_x_m), "k_n_m": numbers(law.row_k), "w": numbers(law.w),
+        "static": numbers(friction.static), "kinetic": numbers(friction.kinetic),
+        "length_m": numbers(law.bristle_length_m), "damping_time_s": numbers(law.damping_time_s),
+        "rate": numbers(law.rate), "ref_speed_m_s": numbers(law.ref_speed_m_s), "dwell": numbers(law.dwell),
+        "heal_s": numbers(law.heal_s), "memory_m": numbers(law.memory_m), "held_slip_m_s": numbers(law.held_slip_m_s),
+        "settled_age_s": numbers(SETTLED_AGE_S),
+    }
 
 
 def whole_steps(duration_s: float, timestep_s: float) -> int:
@@ -97,64 +113,11 @@ def _refuse(timestep_s: float, most: float, law: SoleLaw) -> None:
                           f"and body.young_pa; the default 0.002 is converged for the default soles)")
 
 
-@_native(cache=True)
-def foot_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
-              kinetic: tuple[float, float, float], rows: np.ndarray, pos: np.ndarray, mat: np.ndarray,
-              cvel: np.ndarray, root_com: np.ndarray, com: np.ndarray, contact_forces: np.ndarray,
-              load: np.ndarray, heights: np.ndarray, shares: np.ndarray, moves: np.ndarray, offsets: np.ndarray,
-              forces: np.ndarray, xfrc: np.ndarray, dt: float, load_gain: float, length_m: float, floor_z_m: float,
-              rule: tuple[float, float, float, float, float, float, float]) -> tuple[int, int]:
-    """One step of a foot's sole (:func:`rows_step`); returns (elements sliding, rows touching).
-
-    The rows' points are ``rows`` (rows x 3, foot frame) placed by the foot's ``pos`` and row-major ``mat``; their
-    ``heights`` over the floor plane at ``floor_z_m`` against the bristle length ``length_m`` give their ``shares``
-    of the load (:func:`row_shares`). Each point moves with v + w x r, v the foot's velocity at its centre of mass
-    ``com`` (from its spatial velocity ``cvel`` [w, v], MuJoCo's, at the subtree centre of mass ``root_com``) and r
-    from ``com`` (``offsets``, rows x 3, world), over ``dt``: ``moves`` (rows x 2). ``load[0]``: the tips' normal load (N, NaN before the first
-    step), lagging the contact's (``contact_forces[:, 0]``) with ``load_gain``. Writes the rows' forces into
-    ``forces`` and their sum and moment about the centre of mass into ``xfrc``. Compiled (numba) per step; this
-    Python source is the rule.
-    """
-    wx, wy, wz = cvel[0], cvel[1], cvel[2]
-    # the foot's linear velocity at its centre of mass (mj_objectVelocity of the body)
-    cx, cy, cz = com[0] - root_com[0], com[1] - root_com[1], com[2] - root_com[2]
-    ux = cvel[3] - (cy * wz - cz * wy)
-    uy = cvel[4] - (cz * wx - cx * wz)
-    for r in range(rows.shape[0]):
-        lx, ly, lz = rows[r, 0], rows[r, 1], rows[r, 2]
-        rx = mat[0] * lx + mat[1] * ly + mat[2] * lz + pos[0] - com[0]
-        ry = mat[3] * lx + mat[4] * ly + mat[5] * lz + pos[1] - com[1]
-        rz = mat[6] * lx + mat[7] * ly + mat[8] * lz + pos[2] - com[2]
-        offsets[r, 0], offsets[r, 1], offsets[r, 2] = rx, ry, rz
-        heights[r] = com[2] + rz - floor_z_m
-        moves[r, 0] = (ux + wy * rz - wz * ry) * dt
-        moves[r, 1] = (uy + wz * rx - wx * rz) * dt
-    touching = row_shares(heights, length_m, shares)
-    normal = 0.0
-    for i in range(contact_forces.shape[0]):
-        normal += contact_forces[i, 0]
-    tips = normal if math.isnan(load[0]) else load[0] + load_gain * (normal - load[0])
-    load[0] = tips
-    sliding = rows_step(z, age, k, w, static, kinetic, moves, shares, tips, dt, rule, forces)
-    for j in range(6):
-        xfrc[j] = 0.0
-    for r in range(rows.shape[0]):
-        fx, fy = forces[r, 0], forces[r, 1]
-        rx, ry, rz = offsets[r, 0], offsets[r, 1], offsets[r, 2]
-        xfrc[0] += fx
-        xfrc[1] += fy
-        xfrc[3] -= rz * fy
-        xfrc[4] += rz * fx
-        xfrc[5] += rx * fy - ry * fx
-    return sliding, touching
-
-
 class BristledFoot:
-    """One foot named ``name`` (geom ``{name}_foot``, site ``{name}_sole``, sensor ``{name}_contact``) on the
-    floor plane (geom ``floor``)."""
+    """One foot named ``name`` (body and geom ``{name}_foot``, site ``{name}_sole``): a view of its sole plugin's
+    state in ``data`` (no copy: it follows every step)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, name: str, friction: FootFriction,
-                 law: SoleLaw) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, name: str, law: SoleLaw) -> None:
         def idx(obj: mujoco.mjtObj, full_name: str) -> int:
             i = mujoco.mj_name2id(model, obj, full_name)
             if i < 0:
@@ -162,47 +125,32 @@ class BristledFoot:
             return i
 
         self.law = law
-        rows, n = len(law.rows_x_m), len(law.k)
-        self._k, self._w = np.ascontiguousarray(law.row_k, dtype=float), np.ascontiguousarray(law.w, dtype=float)
-        self.z = np.zeros((rows, n, 2))  # element deflections of each row (m)
-        self.age = np.full((rows, n), SETTLED_AGE_S)  # age of each element's tip contacts (s)
-        self._limits = np.array([*friction.static, *friction.kinetic], dtype=float)  # static, kinetic [fwd, back, side]
-        self._dt = float(model.opt.timestep)
-        # the tips' share of the normal load follows the foot's through the bristles' own viscoelastic
-        # response (retardation time tau): a first-order lag (gain dt / (dt + tau)), so a one-step spike of the
-        # soft contact's normal force does not move every element's slip limit at once
-        load_gain = self._dt / (self._dt + law.damping_time_s)
         self.geom = idx(mujoco.mjtObj.mjOBJ_GEOM, f"{name}_foot")
         self.site = idx(mujoco.mjtObj.mjOBJ_SITE, f"{name}_sole")
-        floor_z = float(model.geom_pos[idx(mujoco.mjtObj.mjOBJ_GEOM, "floor"), 2])
-        # foot_step's scalars: dt, load gain, bristle length, floor height, then the sole law's rule (SoleLaw.rule)
-        self._scalars = np.array([self._dt, load_gain, law.bristle_length_m, floor_z, *law.rule(self._dt)])
-        self._load = np.array([math.nan])  # the tips' normal load (N), lagging the contact's; NaN: no step yet
-        self._out = np.zeros(2)  # elements sliding and rows touching at the last step
-        sensor = idx(mujoco.mjtObj.mjOBJ_SENSOR, f"{name}_contact")
-        adr, dim = int(model.sensor_adr[sensor]), int(model.sensor_dim[sensor])
-        body = int(model.geom_bodyid[self.geom])
-        # the rows' points in the foot frame (m): along the sole's middle line, on its face (the sole site)
-        self._rows = np.zeros((rows, 3))
-        self._rows[:] = model.site_pos[self.site]
-        self._rows[:, 0] += law.rows_x_m
-        self.heights_m = np.zeros(rows)  # each row's base over the floor at the last step (m)
-        self.shares = np.zeros(rows)  # each row's share of the normal load at the last step
-        self._moves = np.zeros((rows, 2))  # each row's displacement over the last step (m)
-        self._offsets = np.zeros((rows, 3))  # each row's point from the foot's centre of mass at the last step (m)
-        self._forces = np.zeros((rows, 2))  # each row's force on the foot at the last step (N)
-        # views into fixed mjModel/mjData buffers, made once (each attribute access builds a new view)
-        # the last step's contact forces, a row [normal, tangent 1, tangent 2] per contact
-        self._contact_forces = data.sensordata[adr:adr + dim].reshape(-1, 3)
-        self._cvel, self._root_com = data.cvel[body], data.subtree_com[int(model.body_rootid[body])]
-        self._body_pos, self._body_mat, self._com = data.xpos[body], data.xmat[body], data.xipos[body]
-        self._xfrc = data.xfrc_applied[body]
-        self._row = np.array(self.row(), dtype=np.int64)  # for update(): the same row the native path runs
+        instance = int(model.body_plugin[idx(mujoco.mjtObj.mjOBJ_BODY, f"{name}_foot")])
+        if instance < 0:
+            raise KeyError(f"body {name}_foot has no sole plugin")
+        rows, n = len(law.rows_x_m), len(law.k)
+        elements = rows * n
+        adr, size = int(model.plugin_stateadr[instance]), int(model.plugin_statenum[instance])
+        if size != 3 * elements + rows + TAIL:
+            raise RuntimeError(f"the sole plugin of {name}_foot holds {size} numbers; this package reads "
+                               f"{3 * elements + rows + TAIL} (a plugin library of another version)")
+        state = data.plugin_state[adr:adr + size]
+        self.z = state[:2 * elements].reshape(rows, n, 2)  # element deflections of each row (m)
+        self.age = state[2 * elements:3 * elements].reshape(rows, n)  # age of each element's tip contacts (s)
+        self.shares = state[3 * elements:3 * elements + rows]  # each row's share of the normal load at the last step
+        self._tail = state[3 * elements + rows:]
+
+    @property
+    def load_n(self) -> float:
+        """The tips' normal load (N) the next step takes (NaN before the first step)."""
+        return float(self._tail[LOAD])
 
     @property
     def rows_touching(self) -> int:
         """Rows of bristles that touched the surface at the last step."""
-        return int(self._out[1])
+        return int(self._tail[TOUCHING])
 
     @property
     def bristles_touching(self) -> int:
@@ -218,66 +166,20 @@ class BristledFoot:
     @property
     def stiffness_n_m(self) -> float:
         """The sole's tangential stiffness at the last step, all elements elastic: its touching rows' (N/m)."""
-        return self.rows_touching * float(self._k.sum())
+        return self.rows_touching * float(self.law.row_k.sum())
 
     @property
     def sliding(self) -> bool:
         """Gross sliding at the last step: every touching element's tips slip faster than the held slip speed
         (a foot with no row touching holds nothing)."""
-        return int(self._out[0]) == self.rows_touching * len(self._k)
+        return int(self._tail[SLIDING]) == self.rows_touching * len(self.law.k)
 
     @property
     def slipping(self) -> bool:
         """Some element's tips slipped faster than the held slip speed at the last step (or rest interval)."""
-        return int(self._out[0]) > 0
+        return int(self._tail[SLIDING]) > 0
 
     @property
     def force_n(self) -> np.ndarray:
-        """The sole's tangential force on the foot (N, world x and y) applied at the last step."""
-        return self._xfrc[:2].copy()
-
-    def update(self) -> None:
-        """Advance the sole law by one step and apply its force (inside a Python per-step hook)."""
-        step_foot_row(self._row)
-
-    def rest(self, duration_s: float) -> np.ndarray:
-        """``duration_s`` (s) with the foot still: the touching rows' tips creep under their elements' load and
-        their contacts age (:func:`rows_step` with no drag, at the last step's normal load and shares). Returns the
-        sole's force (N, x and y) after it; the force applied to MuJoCo changes at the next step."""
-        limits = self._limits
-        self._moves[:] = 0.0
-        self._out[0] = rows_step(self.z, self.age, self._k, self._w, (limits[0], limits[1], limits[2]),
-                                 (limits[3], limits[4], limits[5]), self._moves, self.shares,
-                                 float(np.nan_to_num(self._load[0])), duration_s, self.law.rule(duration_s),
-                                 self._forces)
-        return self._forces.sum(axis=0)
-
-    def row(self) -> list[int]:
-        """This foot as the payload of a native row: sizes, then buffer addresses (:func:`step_foot_row`
-        reads them in this order)."""
-        buffers = (self.z, self.age, self._k, self._w, self._limits, self._rows, self._body_pos, self._body_mat,
-                   self._cvel, self._root_com, self._com, self._contact_forces, self._load, self.heights_m,
-                   self.shares, self._moves, self._offsets, self._forces, self._xfrc, self._scalars, self._out)
-        for b in buffers:
-            assert b.dtype == np.float64 and b.flags.c_contiguous
-        return [len(self._rows), len(self._k), len(self._contact_forces), *(b.ctypes.data for b in buffers)]
-
-
-@_native(cache=True)
-def step_foot_row(r: np.ndarray) -> None:
-    """One :func:`foot_step` of the foot whose buffers a native row holds (:meth:`BristledFoot.row`)."""
-    rows, n, ncon = r[0], r[1], r[2]
-    limits = hooks.float_array(r[7], (6,))
-    sc = hooks.float_array(r[22], (11,))
-    out = hooks.float_array(r[23], (2,))
-    out[0], out[1] = foot_step(
-        hooks.float_array(r[3], (rows, n, 2)), hooks.float_array(r[4], (rows, n)),
-        hooks.float_array(r[5], (n,)), hooks.float_array(r[6], (n,)),
-        (limits[0], limits[1], limits[2]), (limits[3], limits[4], limits[5]),
-        hooks.float_array(r[8], (rows, 3)), hooks.float_array(r[9], (3,)),
-        hooks.float_array(r[10], (9,)), hooks.float_array(r[11], (6,)),
-        hooks.float_array(r[12], (3,)), hooks.float_array(r[13], (3,)),
-        hooks.float_array(r[14], (ncon, 3)), hooks.float_array(r[15], (1,)),
-        hooks.float_array(r[16], (rows,)), hooks.float_array(r[17], (rows,)),
-        hooks.float_array(r[18], (rows, 2)), hooks.float_array(r[19], (rows, 3)), hooks.float_array(r[20], (rows, 2)),
-        hooks.float_array(r[21], (6,)), sc[0], sc[1], sc[2], sc[3], (sc[4], sc[5], sc[6], sc[7], sc[8], sc[9], sc[10]))
+        """The sole's tangential force on the foot (N, world x and y) at the last step (or rest interval)."""
+        return self._tail[FORCE_X:FORCE_Y + 1].copy()

@@ -24,10 +24,16 @@ The sole is resolved in rows of bristles across the crawl direction (:func:`row_
 each row has the same elements, a row's share of the sole's stiffness; a row touches while its base stands
 less than a bristle length over the surface, and the touching rows share the normal load by how far their
 bristles are pressed. A flat sole, every row touching alike, is the untilted law above exactly.
+
+The per-step law is C, the "inchworm.sole" plugin's (``inchworm_mj/plugin/src/sole_law.c``); :func:`rows_step`,
+:func:`sole_step`, :func:`row_shares`, :func:`slip_speed`, :func:`contact_age` and :func:`directional_coefficient`
+call it through ctypes (one implementation; the Python it was ported from is the test-only reference
+``tests/reference/friction.py``). What stays Python here is the sole's make-up and the law's closed forms.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 
@@ -37,41 +43,44 @@ from inchworm_mj.core.params import Params
 
 FORWARD, BACKWARD, SIDEWAYS = 0, 1, 2
 
-try:  # the per-step rules compile to native code when numba is there; the Python source is the rule
-    from numba import njit as _native
-except ImportError:  # pragma: no cover - numba is a dependency; this keeps the pure rules importable
-    def _native(**_kw):
-        return lambda fn: fn
+_DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_Triple = ctypes.c_double * 3
+_Rule = ctypes.c_double * 7
 
 
-@_native(cache=True)
-def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: float) -> float:
-    """Friction coefficient for sliding along (ux, uy) (any length; zero gives the forward value)."""
-    along = coeffs[FORWARD] if ux >= 0.0 else coeffs[BACKWARD]
-    if uy == 0.0:
-        return along
-    side = coeffs[SIDEWAYS]
-    # 1 / mu^2 = cos^2 / mu_along^2 + sin^2 / mu_side^2
-    return math.hypot(ux, uy) / math.hypot(ux / along, uy / side)
+class _Law:
+    """The C law's functions (the plugin library's, argument types set once), bound on first use (:func:`_bind`)."""
+
+    rows_step = row_shares = slip_speed = contact_age = directional_coefficient = None
 
 
-@_native(cache=True)
-def reference_coefficient(static: tuple[float, float, float], mu_k: float, ux: float, uy: float, age_s: float,
-                          dwell: float, heal_s: float) -> float:
-    """The tips' coefficient at the reference speed for sliding along (ux, uy), of contacts ``age_s`` old (s).
+def _bind() -> type[_Law]:
+    if _Law.rows_step is None:
+        from inchworm_mj.core import plugin
 
-    mu_ref = mu_k + dwell (mu_s - mu_k) theta / (theta + t_h): the kinetic coefficient ``mu_k`` along (ux, uy)
-    (:func:`directional_coefficient` of the surface's ``kinetic`` triple: steady sliding at the reference speed),
-    plus the share ``dwell`` (0 to 1) of the breakaway excess of the ``static`` triple that contacts regain at rest
-    over the healing time t_h (``heal_s``). ``dwell`` = 0 (the default, no source for Shore-10A tips) leaves mu_k
-    alone.
-    """
-    if dwell == 0.0:
-        return mu_k
-    return mu_k + dwell * (directional_coefficient(static, ux, uy) - mu_k) * age_s / (age_s + heal_s)
+        lib, d, i, dp = plugin.library(), ctypes.c_double, ctypes.c_int, ctypes.POINTER(ctypes.c_double)
+        for fn, args, res in (
+                (lib.inchworm_sole_rows_step, [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, i, i, dp, dp, _DOUBLES,
+                                               _DOUBLES, d, d, dp, _DOUBLES], i),
+                (lib.inchworm_sole_row_shares, [_DOUBLES, i, d, _DOUBLES], i),
+                (lib.inchworm_sole_slip_speed, [d, d, d, d, d, d], d),
+                (lib.inchworm_sole_contact_age, [d, d, d, d], d),
+                (lib.inchworm_sole_directional_coefficient, [dp, d, d], d)):
+            fn.argtypes, fn.restype = args, res
+        _Law.row_shares, _Law.slip_speed = lib.inchworm_sole_row_shares, lib.inchworm_sole_slip_speed
+        _Law.contact_age = lib.inchworm_sole_contact_age
+        _Law.directional_coefficient = lib.inchworm_sole_directional_coefficient
+        _Law.rows_step = lib.inchworm_sole_rows_step
+    return _Law
 
 
-@_native(cache=True)
+def _array(a: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``a`` as the C reads it (float64, C order, this shape): refused if it is not, since the C writes in place."""
+    if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous and a.shape == shape):
+        raise ValueError(f"{name}: a C-contiguous float64 array of shape {shape} is required")
+    return a
+
+
 def rate_coefficient(mu_ref: float, rate: float, speed_m_s: float, ref_speed_m_s: float) -> float:
     """Steady sliding coefficient at ``speed_m_s`` of tips whose coefficient at ``ref_speed_m_s`` is ``mu_ref``.
 
@@ -82,52 +91,6 @@ def rate_coefficient(mu_ref: float, rate: float, speed_m_s: float, ref_speed_m_s
     """
     scale = rate * mu_ref
     return scale * math.asinh(0.5 * speed_m_s / ref_speed_m_s * math.exp(1.0 / rate))
-
-
-@_native(cache=True)
-def slip_speed(deflection_m: float, stiffness_n_m: float, scale_n: float, ratio: float, dt: float,
-               ref_speed_m_s: float) -> float:
-    """Slip speed s (m/s, >= 0) of an element dragged to ``deflection_m`` this step (backward Euler).
-
-    The element's spring (``stiffness_n_m``) in series with its tips' rate law: after the step its force
-    k (x - s dt) equals the tips' sliding force F_a asinh(s / (2 v_ref) e^c) (:func:`rate_coefficient` times
-    the element's load: F_a = ``scale_n``, the force per e-fold of speed; c = ``ratio`` = mu_ref / A). In
-    y = asinh(...) that is g(y) = F_a y + k dt v_ref (e^(y - c) - e^(-y - c)) - k x = 0, increasing and convex:
-    Newton from an upper bound converges from above. A tip without load (F_a = 0) slides the whole deflection.
-    """
-    if deflection_m <= 0.0:
-        return 0.0
-    if scale_n <= 0.0:
-        return deflection_m / dt
-    kx = stiffness_n_m * deflection_m
-    # upper bounds of the root: the spring alone at its force (s = 0), and the whole deflection slid (s = x / dt)
-    y = kx / scale_n
-    log_arg = math.log(0.5 * deflection_m / (ref_speed_m_s * dt)) + ratio
-    y = min(y, log_arg + math.log(2.0) if log_arg > 20.0 else math.asinh(math.exp(log_arg)))
-    kdv = stiffness_n_m * dt * ref_speed_m_s
-    for _ in range(100):
-        up, down = math.exp(y - ratio), math.exp(-y - ratio)
-        step = (scale_n * y + kdv * (up - down) - kx) / (scale_n + kdv * (up + down))
-        y -= step
-        if abs(step) <= 1e-12 * (1.0 + y):  # converged: e^(+-(y - step)) to first order in the last step
-            return ref_speed_m_s * (up * (1.0 - step) - down * (1.0 + step)) if y > 0.0 else 0.0
-    y = max(y, 0.0)
-    return ref_speed_m_s * (math.exp(y - ratio) - math.exp(-y - ratio))
-
-
-@_native(cache=True)
-def contact_age(age_s: float, slip_m: float, dt: float, memory_m: float) -> float:
-    """Age (s) of a tip's contacts after a step ``dt`` (s) in which it slid ``slip_m`` (m).
-
-    The aging law d theta / dt = 1 - v theta / D_c (Ruina 1983), integrated exactly at the step's
-    constant slip speed v = slip / dt: theta relaxes towards D_c / v over a slip of D_c; at rest it grows by dt.
-    Only the optional dwell peak (:func:`reference_coefficient`) reads it.
-    """
-    decay = slip_m / memory_m
-    if decay < 1e-12:
-        return age_s + dt
-    fade = math.exp(-decay)
-    return age_s * fade + dt * (1.0 - fade) / decay
 
 
 # -- what the sole is made of -----------------------------------------------------------------
@@ -171,8 +134,9 @@ class SoleLaw:
     Kelvin-Voigt retardation time (their damping is ``k_i`` times it). The tips slide at
     :func:`rate_coefficient`: ``rate`` is the relative rise of their coefficient per e-fold of slip speed,
     ``ref_speed_m_s`` the speed at which it is the surface's kinetic coefficient. The optional dwell peak
-    (:func:`reference_coefficient`): ``dwell`` (0: off), regained over ``heal_s`` (s) at rest and renewed
-    over a slip of ``memory_m`` (m). ``held_slip_m_s``: tips slipping slower than this count as held.
+    (mu_ref = mu_k + dwell (mu_s - mu_k) theta / (theta + t_h), :func:`sole_step`): ``dwell`` (0: off), regained
+    over ``heal_s`` (s) at rest and renewed over a slip of ``memory_m`` (m). ``held_slip_m_s``: tips slipping
+    slower than this count as held.
     """
 
     k: np.ndarray
@@ -209,10 +173,12 @@ class SoleLaw:
         ``mu_ref`` (:func:`rate_coefficient`)."""
         return rate_coefficient(mu_ref, self.rate, speed_m_s, self.ref_speed_m_s)
 
-    def rule(self, dt: float) -> tuple[float, float, float, float, float, float, float]:
-        """The scalars :func:`sole_step` takes for a step ``dt`` (s)."""
+    def rule(self) -> tuple[float, float, float, float, float, float, float]:
+        """The scalars the C law takes (``SoleRule`` in ``sole_law.h``; :func:`rows_step`, :func:`sole_step`): rate
+        per e-fold, reference speed (m/s), dwell peak, healing time (s), memory length (m), held slip speed (m/s),
+        retardation time (s)."""
         return (self.rate, self.ref_speed_m_s, self.dwell, self.heal_s, self.memory_m, self.held_slip_m_s,
-                self.damping_time_s / dt)
+                self.damping_time_s)
 
     @property
     def stiffness_n_m(self) -> float:
@@ -248,92 +214,92 @@ class SoleLaw:
         return out
 
 
-@_native(cache=True)
-def sole_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
-              kinetic: tuple[float, float, float], dx: float, dy: float, normal_n: float, dt: float,
-              rule: tuple[float, float, float, float, float, float, float]) -> tuple[float, float, int]:
-    """Move the contact point by (dx, dy) (m) over ``dt`` (s): update the element deflections ``z``
-    (n x 2, m) and their tips' contact ages ``age`` (n, s) in place.
+# -- the law (C: inchworm_mj/plugin/src/sole_law.c, the "inchworm.sole" plugin's), through ctypes ------------------
+def directional_coefficient(coeffs: tuple[float, float, float], ux: float, uy: float) -> float:
+    """Friction coefficient for sliding along (ux, uy) (any length; zero gives the forward value): on the ellipse
+    1 / mu^2 = cos^2 / mu_along^2 + sin^2 / mu_side^2 (``sole_directional_coefficient``)."""
+    return _bind().directional_coefficient(_Triple(*coeffs), ux, uy)
 
-    Each element: elastic predictor z + d, then its tips slip back along it at the speed their rate law
-    gives the element's force (:func:`slip_speed`, backward Euler; the coefficient of the drag direction u
-    at the reference speed, :func:`reference_coefficient`, at the age the step starts with); the distance
-    they slide ages them (:func:`contact_age`). ``rule`` = (rate per e-fold, reference speed (m/s), dwell
-    peak, healing time (s), memory length (m), held slip speed (m/s), retardation time / dt): :meth:`SoleLaw.rule`.
-    Returns the force on the foot (N), ``-sum k_i (z_i + tau / dt dz_i)`` (springs and their Kelvin-Voigt
-    damping), and how many elements' tips slip faster than the held slip speed.
+
+def slip_speed(deflection_m: float, stiffness_n_m: float, scale_n: float, ratio: float, dt: float,
+               ref_speed_m_s: float) -> float:
+    """Slip speed s (m/s, >= 0) of an element dragged to ``deflection_m`` this step (backward Euler,
+    ``sole_slip_speed``).
+
+    The element's spring (``stiffness_n_m``) in series with its tips' rate law: after the step its force
+    k (x - s dt) equals the tips' sliding force F_a asinh(s / (2 v_ref) e^c) (:func:`rate_coefficient` times
+    the element's load: F_a = ``scale_n``, the force per e-fold of speed; c = ``ratio`` = mu_ref / A). In
+    y = asinh(...) that is g(y) = F_a y + k dt v_ref (e^(y - c) - e^(-y - c)) - k x = 0, increasing and convex:
+    Newton from an upper bound converges from above. A tip without load (F_a = 0) slides the whole deflection.
     """
-    rate, ref_speed, dwell, heal_s, memory_m, held_slip, damping_rate = rule
-    fx = fy = 0.0
-    sliding = 0
-    load = max(normal_n, 0.0)
-    for i in range(len(k)):
-        zx, zy = z[i, 0] + dx, z[i, 1] + dy
-        size = math.hypot(zx, zy)
-        mu_k = directional_coefficient(kinetic, zx, zy)
-        mu_ref = reference_coefficient(static, mu_k, zx, zy, age[i], dwell, heal_s)
-        scale_n = w[i] * load * rate * mu_k
-        speed = slip_speed(size, k[i], scale_n, mu_ref / (rate * mu_k), dt, ref_speed)
-        slid = speed * dt
-        if slid > 0.0:
-            keep = (size - slid) / size
-            zx, zy = zx * keep, zy * keep
-        age[i] = contact_age(age[i], slid, dt, memory_m)
-        if speed > held_slip:
-            sliding += 1
-        fx -= k[i] * (zx + damping_rate * (zx - z[i, 0]))
-        fy -= k[i] * (zy + damping_rate * (zy - z[i, 1]))
-        z[i, 0], z[i, 1] = zx, zy
-    return fx, fy, sliding
+    return _bind().slip_speed(deflection_m, stiffness_n_m, scale_n, ratio, dt, ref_speed_m_s)
 
 
-@_native(cache=True)
+def contact_age(age_s: float, slip_m: float, dt: float, memory_m: float) -> float:
+    """Age (s) of a tip's contacts after a step ``dt`` (s) in which it slid ``slip_m`` (m) (``sole_contact_age``).
+
+    The aging law d theta / dt = 1 - v theta / D_c (Ruina 1983), integrated exactly at the step's
+    constant slip speed v = slip / dt: theta relaxes towards D_c / v over a slip of D_c; at rest it grows by dt.
+    Only the optional dwell peak reads it.
+    """
+    return _bind().contact_age(age_s, slip_m, dt, memory_m)
+
+
 def row_shares(heights_m: np.ndarray, length_m: float, shares: np.ndarray) -> int:
     """The rows' shares of the sole's normal load into ``shares`` from their bases' heights over the surface
-    (``heights_m``, m; negative where the sole presses into it); returns how many rows touch.
+    (``heights_m``, m; negative where the sole presses into it); returns how many rows touch (``sole_row_shares``).
 
     A row touches while its base stands less than a bristle length (``length_m``) over the surface. Its bristles
     then press on the surface by their compression L - h, each like the others (a Winkler bed of equal springs), so
     the touching rows share the load as (L - h_r) / sum (L - h): alike on a flat sole, more on the row nearest a
     tipped foot's edge, and nothing on a row as it lifts off (its share falls to 0 continuously)."""
-    total = 0.0
-    touching = 0
-    for r in range(len(heights_m)):
-        pressed = length_m - heights_m[r]
-        if pressed > 0.0:
-            shares[r] = pressed
-            total += pressed
-            touching += 1
-        else:
-            shares[r] = 0.0
-    if touching:
-        for r in range(len(heights_m)):
-            shares[r] /= total
-    return touching
+    heights = np.ascontiguousarray(heights_m, dtype=np.float64)
+    rows = len(heights)
+    return _bind().row_shares(heights, rows, length_m, _array(shares, (rows,), "shares"))
 
 
-@_native(cache=True)
 def rows_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
               kinetic: tuple[float, float, float], moves: np.ndarray, shares: np.ndarray, normal_n: float, dt: float,
-              rule: tuple[float, float, float, float, float, float, float], forces: np.ndarray) -> int:
-    """One step ``dt`` (s) of a sole resolved in rows: ``z`` (rows x n x 2, m) and ``age`` (rows x n, s) in place.
+              rule: tuple[float, ...], forces: np.ndarray) -> int:
+    """One step ``dt`` (s) of a sole resolved in rows: ``z`` (rows x n x 2, m) and ``age`` (rows x n, s) in place
+    (``sole_rows_step``).
 
     ``k``, ``w``: one row's elements (N/m, share of the row's load); ``moves`` (rows x 2, m): how far each row's base
-    moved; ``shares``: each row's share of the normal load ``normal_n`` (N), :func:`row_shares`. A touching row
-    steps its elements under its load (:func:`sole_step`). A lifted row (share 0) carries nothing: its bristles,
-    free, spring back straight and their tips' contacts are broken, so it keeps no deflection and no contact age
-    (z = 0, age = 0) and comes down on fresh contacts. Writes each row's force on the foot (N, x and y) to
-    ``forces`` (rows x 2); returns how many elements' tips slip faster than the held slip speed.
+    moved; ``shares``: each row's share of the normal load ``normal_n`` (N), :func:`row_shares`; ``rule``:
+    :meth:`SoleLaw.rule`. A touching row steps its elements under its load (:func:`sole_step`). A lifted row
+    (share 0) carries nothing: its bristles, free, spring back straight and their tips' contacts are broken, so it
+    keeps no deflection and no contact age (z = 0, age = 0) and comes down on fresh contacts. Writes each row's force
+    on the foot (N, x and y) to ``forces`` (rows x 2); returns how many elements' tips slip faster than the held
+    slip speed.
     """
-    sliding = 0
-    for r in range(len(shares)):
-        if shares[r] > 0.0:
-            fx, fy, slipping = sole_step(z[r], age[r], k, w, static, kinetic, moves[r, 0], moves[r, 1],
-                                         shares[r] * normal_n, dt, rule)
-            sliding += slipping
-        else:
-            z[r] = 0.0
-            age[r] = 0.0
-            fx = fy = 0.0
-        forces[r, 0], forces[r, 1] = fx, fy
-    return sliding
+    k = np.ascontiguousarray(k, dtype=np.float64)
+    n = len(k)
+    w = _array(np.ascontiguousarray(w, dtype=np.float64), (n,), "w")
+    shares = np.ascontiguousarray(shares, dtype=np.float64)
+    rows = len(shares)
+    moves = _array(np.ascontiguousarray(moves, dtype=np.float64), (rows, 2), "moves")
+    return _bind().rows_step(_array(z, (rows, n, 2), "z"), _array(age, (rows, n), "age"), k, w, rows, n,
+                             _Triple(*static), _Triple(*kinetic), moves, shares, normal_n, dt, _Rule(*rule),
+                             _array(forces, (rows, 2), "forces"))
+
+
+def sole_step(z: np.ndarray, age: np.ndarray, k: np.ndarray, w: np.ndarray, static: tuple[float, float, float],
+              kinetic: tuple[float, float, float], dx: float, dy: float, normal_n: float, dt: float,
+              rule: tuple[float, ...]) -> tuple[float, float, int]:
+    """Move the contact point of a one-row sole by (dx, dy) (m) over ``dt`` (s): update the element deflections
+    ``z`` (n x 2, m) and their tips' contact ages ``age`` (n, s) in place (:func:`rows_step` of one row that carries
+    all of ``normal_n``).
+
+    Each element: elastic predictor z + d, then its tips slip back along it at the speed their rate law
+    gives the element's force (:func:`slip_speed`, backward Euler; the coefficient of the drag direction u
+    at the reference speed, at the age the step starts with: mu_k + dwell (mu_s - mu_k) theta / (theta + t_h));
+    the distance they slide ages them (:func:`contact_age`). Returns the force on the foot (N),
+    ``-sum k_i (z_i + tau / dt dz_i)`` (springs and their Kelvin-Voigt damping), and how many elements' tips slip
+    faster than the held slip speed.
+    """
+    n = len(k)
+    forces = np.empty((1, 2))
+    sliding = rows_step(_array(z, (n, 2), "z").reshape(1, n, 2), _array(age, (n,), "age").reshape(1, n), k, w,
+                        static, kinetic, np.array([[dx, dy]], dtype=np.float64), np.ones(1), normal_n, dt, rule,
+                        forces)
+    return float(forces[0, 0]), float(forces[0, 1]), sliding

@@ -1,21 +1,18 @@
 """The stepping object: one robot on one surface, stepped in drive time, and ``simulate``, which records a run.
 
-Every physics step (``contact.timestep_s``), inside ``mj_step`` after collision detection and before the
-constraint solve (MuJoCo's ``mjcb_control``), native code (:mod:`inchworm_mj.core.native`) runs the robot's rows:
-each foot's bristled sole (:class:`inchworm_mj.core.contact.BristledFoot`) advances the Maxwell-slip elements of its
-touching rows of bristles by each row's displacement over the last step and applies their tangential forces there,
-and the SMA's force law moves one step along its ramp (:mod:`inchworm_mj.core.actuator`). No Python per step.
+The physics is MuJoCo's with the project's engine plugins (:mod:`inchworm_mj.core.plugin`): every physics step
+(``contact.timestep_s``), each foot's "inchworm.sole" advances the Maxwell-slip elements of its touching rows of
+bristles by each row's displacement over the step and applies their tangential forces
+(:mod:`inchworm_mj.core.contact`), and the heater's "inchworm.sma" gives the spring's tension and advances the SMA
+state at the heater current (:mod:`inchworm_mj.core.actuator`). No Python per step.
 
-Every SMA update (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step`` calls
-(:meth:`Simulation._update_sma`):
-1. the drive sets the heater current (it is given the true SMA temperature and phase; a closed-loop drive
-   passes them through its sensor model), held until the next update;
-2. the spring's actuator advances the SMA state over the interval and gives the new force law
-   (:meth:`inchworm_mj.core.actuator.SpringActuator.update`), ramped to over the interval's steps;
-3. an interval at rest takes no physics step (:mod:`inchworm_mj.core.rest`): only the time, the SMA state and the
-   soles' creep advance.
-Step only through :meth:`Simulation.step` or :meth:`Simulation.advance_to`: an ``mj_step`` or ``mj_forward``
-from outside does not advance the soles (they are armed step by step, :func:`inchworm_mj.core.hooks.arm`).
+Every drive interval (``contact.sma_step_s``, a whole number of physics steps), between ``mj_step`` calls:
+1. the drive gives the heater current over the interval (it is given the true SMA temperature and phase; a
+   closed-loop drive passes them through its sensor model), split at the drive's switching times;
+2. an interval at rest takes no physics step (:mod:`inchworm_mj.core.rest`): only the plugins' state and the time
+   advance; otherwise the interval is stepped, the current set as ``ctrl`` at each part.
+Step through :meth:`Simulation.step` or :meth:`Simulation.advance_to` to follow the drive; the model and data are
+plain MuJoCo, so ``mj_step``, ``mj_forward``, ``mj_getState`` and ``mj_setState`` work on them as on any model.
 """
 
 from __future__ import annotations
@@ -27,7 +24,6 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from inchworm_mj.core import hooks, native
 from inchworm_mj.core.actuator import SpringActuator
 from inchworm_mj.core.build import build_model
 from inchworm_mj.core.contact import BristledFoot, check_step, whole_steps
@@ -37,10 +33,9 @@ from inchworm_mj.core.friction import SoleLaw
 from inchworm_mj.core.params import Params
 from inchworm_mj.core.recording import Result, Sample, Trajectory
 from inchworm_mj.core.rest import Rest
-from inchworm_mj.core.sma.kinetics import INITIAL_MARTENSITE
 from inchworm_mj.core.sma.model import SmaModel
 
-FEET = ("rear", "front")  # the robot's feet by name, in the order of their native rows
+FEET = ("rear", "front")  # the robot's feet by name
 MAX_SPEED_M_S = 1.0  # a 60 mm crawler moving faster than this has blown up
 CHECK_EVERY = 100  # steps between blow-up checks when not recording
 EDGE_TOLERANCE_S = 1e-9  # a drive edge this close to an SMA interval's end falls on it (whole steps sum inexactly)
@@ -51,34 +46,31 @@ class Simulation:
 
     def __init__(self, params: Params, drive: Drive | None = None) -> None:
         self.params = params
-        self.model = hooks.compile_with_hooks_off(lambda: build_model(params))
+        self.model = build_model(params)
         self.data = mujoco.MjData(self.model)
         self.drive: Drive = drive or make_drive(params)
         m, d = self.model, self.data
         self._dt = m.opt.timestep
         self._root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
         law = SoleLaw.from_params(params)
-        self._feet = {name: BristledFoot(m, d, name, params.surface.foot(name), law) for name in FEET}
+        self._feet = {name: BristledFoot(m, d, name, law) for name in FEET}
         self.feet = list(self._feet.values())  # in the order of FEET
         self._sma_steps = whole_steps(params.contact.sma_step_s, self._dt)
-        self._sma_interval_s = self._sma_steps * self._dt  # the SMA update interval (s)
-        self._steps = 0  # physics steps since construction: SMA updates fall on multiples of _sma_steps
-        self.spring = SpringActuator(m, d, SmaModel.from_params(params.spring, params.thermal),
-                                     params.spring.damping_n_s_m, self._sma_steps, INITIAL_MARTENSITE)
+        self._sma_interval_s = self._sma_steps * self._dt  # the drive interval (s)
+        self._steps = 0  # physics steps since construction: drive intervals start at multiples of _sma_steps
+        self._schedule: list[list[float]] = []  # what is left of this interval to step: [current A, steps] parts
+        self.spring = SpringActuator(m, d, SmaModel.from_params(params.spring, params.thermal))
         self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
         self._driving = False  # heater off while settling
         self._unchecked = False  # physics steps taken since the last check()
         self.heater_on_s = 0.0  # drive time with the heater on (s), exact to the drive's switching times
-        self.peak_temp_k = 0.0  # the highest wire temperature of any SMA update (K)
+        self.peak_temp_k = 0.0  # the highest wire temperature at any drive interval's start or end (K)
         mujoco.mj_forward(m, d)
         check_step(m, d, law, FEET)
         # views into fixed buffers, made once (each attribute access builds a new view)
         self._site_xpos, self._subtree_com = d.site_xpos, d.subtree_com
-        self.rest = Rest(self.feet, d.qvel, d.qacc, self._sma_interval_s, params.contact.rest_speed_m_s,
+        self.rest = Rest(m, d, self.feet, self.spring, self._sma_interval_s, params.contact.rest_speed_m_s,
                          params.contact.rest_force_n)
-        ramp, ramp_buffers = self.spring.ramp_payload()
-        hooks.install_rows(d, [[native.FOOT_ROW, *f.row()] for f in self.feet] + [[native.RAMP_ROW, *ramp]],
-                           (self.feet, ramp_buffers))
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
         self._start_step = self._steps
         self.rest.rested_s = 0.0
@@ -144,22 +136,26 @@ class Simulation:
         return self.rest.at_rest()
 
     # -- stepping ------------------------------------------------------------------------
-    def _update_sma(self) -> bool:
-        """The slow part of the step, once per SMA update: heater current, SMA state and force law. Returns
-        whether the interval rests: the robot is at rest and the new law's force at the spring's length is within
-        ``contact.rest_force_n`` of the force the robot came to rest at, so no step is taken."""
-        rest, spring = self.rest, self.spring
-        resting = rest.continues() if rest.resting else rest.at_rest()
-        offset, rate, length = spring.update(self._segments())
-        self.peak_temp_k = max(self.peak_temp_k, spring.temp_k)
-        if resting and not rest.resting:  # coming to rest: at the force of the law the last stepped interval reached
-            rest.begin(spring.applied_force(length))
-        if resting and rest.holds(min(0.0, offset + rate * length)):
-            # the new law is applied at once (nothing steps with it), so a wake-up ramps from it as when stepping
-            spring.apply_now(offset, rate)
-            return True
-        spring.ramp_to(offset, rate)
-        return False
+    def _begin_interval(self) -> None:
+        """The drive interval starting now: its heater current in parts, then at rest (no physics step, the plugins'
+        state advanced over it) or to be stepped (:attr:`_schedule`)."""
+        self.peak_temp_k = max(self.peak_temp_k, self.spring.temp_k)
+        schedule, done, elapsed = [], 0, 0.0
+        for current, duration in self._segments():  # whole steps, the parts' ends rounded to the nearest step
+            elapsed += duration
+            end = min(self._sma_steps, int(round(elapsed / self._dt)))
+            if end > done:
+                schedule.append([current, end - done])
+                done = end
+        schedule[-1][1] += self._sma_steps - done
+        rest = self.rest
+        resting = rest.resting or rest.at_rest()
+        if resting and not rest.resting:
+            rest.begin()
+        rest.resting = resting and rest.pass_interval(schedule)
+        self._schedule = [] if rest.resting else schedule
+        if rest.resting:
+            self.peak_temp_k = max(self.peak_temp_k, self.spring.temp_k)
 
     def _segments(self) -> list[tuple[float, float]]:
         """The heater current over the coming SMA interval: (current A, duration s) parts, split at the drive's
@@ -186,35 +182,33 @@ class Simulation:
             t = stop
 
     def step(self, nstep: int = 1) -> None:
-        """``nstep`` physics steps (SMA updates at every ``contact.sma_step_s`` of them; an interval at rest
-        only advances the time, the SMA state and the soles' creep)."""
+        """``nstep`` physics steps' time (a drive interval at rest takes none: only the plugins' state advances)."""
         m, d, every = self.model, self.data, self._sma_steps
         while nstep > 0:
             phase = self._steps % every
             if phase == 0:
-                self.rest.resting = self._update_sma()
+                self._begin_interval()
             k = min(every - phase, nstep)
-            if self.rest.resting:  # nothing moves: MuJoCo's state stays as the last step left it; the soles creep
-                d.time += k * self._dt
-                self.rest.pass_interval(k * self._dt)
-            else:
-                hooks.arm(d, k)
-                mujoco.mj_step(m, d, k)
-                self._unchecked = True
-                if failed := hooks.failed_row(d):
-                    raise SimulationError(self._failure(failed))
             self._steps += k
             nstep -= k
-
-    def _failure(self, row: int) -> str:
-        what = f"the {FEET[row - 1]} foot's sole law" if row <= len(FEET) else "the spring's force ramp"
-        return (f"{what} failed at t = {self.time_s:.3f} s (a division by zero or an overflow in the per-step rule); "
-                f"check the surface's coefficients and the [sole] values")
+            self._unchecked = self._unchecked or bool(self._schedule)
+            while k > 0 and self._schedule:
+                part = self._schedule[0]
+                n = min(int(part[1]), k)
+                self.spring.current_a = part[0]
+                mujoco.mj_step(m, d, n)
+                part[1] -= n
+                k -= n
+                if part[1] == 0:
+                    self._schedule.pop(0)
 
     def check(self) -> None:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
         if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
             raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
+        if not all(np.all(np.isfinite(foot.z)) for foot in self.feet):
+            raise SimulationError(f"a sole's state is not finite at t = {self.time_s:.3f} s (a division by zero or an "
+                                  f"overflow in its law); check the surface's coefficients and the [sole] values")
         if not self._unchecked:  # no physics step since the last check
             return
         self._unchecked = False
@@ -244,8 +238,7 @@ class Simulation:
                 on_sample()
 
     def close(self) -> None:
-        """Uninstall the per-step hook."""
-        hooks.remove(self.data)
+        """Nothing to release (the plugins' state is the data's): kept so a run reads as a ``with`` block."""
 
     def __enter__(self) -> "Simulation":
         return self

@@ -165,8 +165,8 @@ def spring_prediction(data: BenchData, model: SmaModel) -> np.ndarray:
         _, xi, heat_front, cool_front = model.initial_state(kinetics.INITIAL_MARTENSITE)[:4]
         for i in idx:
             load = data.load_n[i]
-            xi, heat_front, cool_front = kinetics.transform(xi, heat_front, cool_front, data.temp_k[i],
-                                                            model.stress(load), model.spring)
+            xi, heat_front, cool_front = model.transform(xi, heat_front, cool_front, data.temp_k[i],
+                                                         model.stress(load))
             rate, free = model.spring_law.line(xi)
             out[i] = model.strain_pct(free + load / rate)
     return out

@@ -88,7 +88,8 @@ class ReplayRun:
         self.title = f"replay of {directory} ({self.params.surface.name})"
         self.max_current_a = current_limit_a(self.params)
         self.model = build_model(self.params)
-        self._act = int(self.model.actuator_actadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "sma")])
+        heater = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
+        self._sma = int(self.model.plugin_stateadr[self.model.actuator_plugin[heater]])  # the SMA plugin's state
         self.frame_s = float(self.rows[1, 0] - self.rows[0, 0])
         self.end_s = float(self.rows[-1, 0])
         self.restart()
@@ -116,7 +117,7 @@ class ReplayRun:
         data.qpos[:] = self._fit.qpos(*(self._col(c) for c in ("rear_x_m", "rear_z_m", "front_x_m", "front_z_m",
                                                                  "sma_length_m")))
         data.qvel[:] = 0.0
-        data.act[self._act:self._act + 2] = self._col("sma_temp_k"), self._col("martensite_frac")
+        data.plugin_state[self._sma:self._sma + 2] = self._col("sma_temp_k"), self._col("martensite_frac")
         data.ctrl[:] = self._col("current_a")
         data.time = self.time_s
 

@@ -10,9 +10,8 @@
       <geom rgba="0.93 0.55 0.25 1" contype="0" conaffinity="0"/>
     </default>
     <default class="foot">
-      <!-- normal contact only: the sole's tangential force is the bristle law (inchworm_mj/core/friction.py),
-           applied every step by native code (inchworm_mj/core/contact.py, inchworm_mj/core/native.py); priority makes
-           condim 1 win -->
+      <!-- normal contact only: the sole's tangential force is the bristle law, the foot body's "inchworm.sole"
+           plugin (inchworm_mj/plugin/src/sole_plugin.c); priority makes condim 1 win -->
       <geom type="box" rgba="0.25 0.55 0.85 1" condim="1" priority="1"/>
     </default>
     <default class="block">
@@ -40,23 +39,22 @@
     </spatial>
   </tendon>
 
+  <extension>
+    <!-- the project's MuJoCo engine plugins (inchworm_mj/plugin/src/, loaded from the library that
+         `inchworm-mj plugin-path` names): build.py configures the heater's "inchworm.sma" instance and adds an
+         "inchworm.sole" instance on each foot body, from the parameters (every instance named, so MuJoCo's
+         XML writer keeps their config) -->
+    <plugin plugin="inchworm.sma">
+      <instance name="spring"/>
+    </plugin>
+  </extension>
+
   <actuator>
-    <!-- ctrl = heater current (A); act = [temperature K, martensite fraction, the kinetics' heating
-         and cooling fronts (+ the silicone sleeve's temperature when embedded)]: build.py sets actdim
-         to SmaModel.state_size (4 or 5); the placeholder below is replaced. Advanced every
-         SMA update (50 ms, between steps) by inchworm_mj/core/actuator.py with the SMA model
-         (inchworm_mj/core/sma/), which also ramps the affine bias to the force law at the new state.
-         forcerange keeps the force a tension. -->
-    <general name="sma" tendon="sma_spring" dyntype="user" actdim="2" gaintype="fixed" gainprm="0"
-             biastype="affine" biasprm="0 0 0" forcelimited="true" forcerange="-1000 0"
-             ctrllimited="true" ctrlrange="0 10"/>
+    <!-- the heater: ctrl = heater current (A); the plugin's state = [temperature K, martensite fraction, the
+         kinetics' heating and cooling fronts, the silicone sleeve's temperature K, the last step's current A and
+         tension N], advanced every physics step; its force is the spring's tension on the tendon (with the
+         spring's damping while taut). forcerange keeps the force a tension. -->
+    <plugin name="heater" instance="spring" tendon="sma_spring" forcelimited="true" forcerange="-1000 0"
+            ctrllimited="true" ctrlrange="0 10"/>
   </actuator>
-
-
-  <sensor>
-    <!-- each foot's contact forces [normal, tangential x2] in up to 4 contacts: a sole on a
-         plane has at most 4 (contact.py reads the normal load) -->
-    <contact name="rear_contact" geom1="rear_foot" num="4" data="force"/>
-    <contact name="front_contact" geom1="front_foot" num="4" data="force"/>
-  </sensor>
 </mujoco>

@@ -1,5 +1,9 @@
 """Phase kinetics in incremental form: Tanaka (exponential, paper eqs. 8-15) or Liang-Rogers (cosine).
 
+The step of the kinetics is the C law's (``sma_transform`` in ``inchworm_mj/plugin/src/sma_law.c``, called as
+:meth:`inchworm_mj.core.sma.model.SmaModel.transform`); this module keeps the closed forms that analysis code
+reads (the branch shape, the bands' progress at a state) and the initial fraction.
+
 Both laws are one branch shape h(u): the share of the parent phase left after a part u in [0, 1]
 of the stress-shifted transformation band has been crossed, h(0) = 1. Heating through
 [A_s, A_f] (u = (T_eff - A_s) / (A_f - A_s)) from the branch's front u_f to u multiplies xi by
@@ -7,7 +11,7 @@ h(u) / h(u_f); cooling through [M_f, M_s] (u = (M_s - T_eff) / (M_s - M_f)) mult
 the same ratio. T_eff = T - sigma/C is the stress-shifted temperature (eq. 11), so b = a / C of
 eqs. 12-13 is built in.
 
-The state carries each branch's front (the furthest progress reached, :func:`transform`), so
+The state carries each branch's front (the furthest progress reached, :meth:`SmaModel.transform`), so
 the kinetics restart from whatever fraction was reached when the temperature reverses, the same
 as storing the fraction at each reversal (xi = xi_rev h(u) / h(u_rev)), and re-crossing a part
 of a band already crossed transforms nothing: xi never jumps, stays in [0, 1], does not change
@@ -48,26 +52,3 @@ def cooling_progress(spring: SpringParams, temp_k: float, stress_pa: float) -> f
     t_eff = temp_k - stress_pa / spring.stress_coeff_martensite_pa_k
     u = (spring.martensite_start_k - t_eff) / (spring.martensite_start_k - spring.martensite_finish_k)
     return min(1.0, max(0.0, u))
-
-
-def transform(xi: float, heat_front: float, cool_front: float, temp_k: float, stress_pa: float,
-              spring: SpringParams) -> tuple[float, float, float]:
-    """(xi, heat_front, cool_front) after the state moves to (temp_k, stress_pa).
-
-    The fronts are the furthest band progress u reached on each branch since the other branch
-    last transformed: heating transforms only beyond the heating front, and a transformation on
-    one branch resets the other branch's front to the current state's progress. So a
-    temperature that wanders back and forth inside a band (sensor noise, latent-heat chatter)
-    transforms nothing until it passes its previous extreme (return-point memory), and a new
-    branch restarts from the fraction reached (xi = xi_rev h(u) / h(u_rev)). The law is ``spring.kinetics``.
-    """
-    u = heating_progress(spring, temp_k, stress_pa)
-    if u > heat_front:
-        xi = xi * branch_shape(spring.kinetics, u) / branch_shape(spring.kinetics, heat_front)
-        heat_front, cool_front = u, cooling_progress(spring, temp_k, stress_pa)
-        return xi, heat_front, cool_front
-    u = cooling_progress(spring, temp_k, stress_pa)
-    if u > cool_front:
-        xi = 1.0 - (1.0 - xi) * branch_shape(spring.kinetics, u) / branch_shape(spring.kinetics, cool_front)
-        heat_front, cool_front = heating_progress(spring, temp_k, stress_pa), u
-    return xi, heat_front, cool_front

@@ -7,17 +7,22 @@ phase kinetics (Tanaka or Liang-Rogers) with stress-shifted transformation tempe
 (eqs. 11-15), and gives the spring force (the one-way spring law or the paper's eq. 7).
 
 The state is ``(T, xi, heating front, cooling front)`` (the fronts are the kinetics' memory,
-:func:`kinetics.transform`) for the external assembly (spring in air: convection and radiation
+:meth:`SmaModel.transform`) for the external assembly (spring in air: convection and radiation
 from the wire), plus ``T_s`` for the embedded one, where the wire heats a silicone sleeve of
 temperature ``T_s`` by radial conduction and the sleeve loses heat from its surface.
-Pure Python on floats: it is called at every SMA update (``contact.sma_step_s``, 50 ms), between physics steps.
+The law itself is C, the "inchworm.sma" plugin's (``inchworm_mj/plugin/src/sma_law.c``): the step, the kinetics and
+the tension line here call it through ctypes on the model's :attr:`SmaModel.constants` (one implementation; the
+Python it was ported from is the test-only reference ``tests/reference/sma.py``).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
+
+import numpy as np
 
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.core.params import PAPER_PRESETS, ZERO_C_IN_K, SpringParams, ThermalParams
@@ -26,8 +31,47 @@ from inchworm_mj.core.sma import kinetics, thermal
 from inchworm_mj.core.sma.spring import SpringGeometry, geometry
 
 PERCENT = 100.0
-LATENT_ITERATIONS = 60  # regula falsi iterations of the latent-heat solve (converges in a few)
-LATENT_TOLERANCE_K = 1e-6  # temperature consistency of phase and heat (K); energy balances exactly regardless
+C_STATE = 5  # the C law's state: (T, xi, heating front, cooling front, T_sleeve), T_sleeve ambient when external
+KINETICS_CODES = {"tanaka": 0, "liang_rogers": 1}  # sma_law.h: SMA_TANAKA, SMA_LIANG_ROGERS
+FORCE_LAW_CODES = {"spring": 0, "paper": 1}  # SMA_SPRING_LAW, SMA_PAPER_LAW
+ASSEMBLY_CODES = {"external": 0, "embedded": 1}  # the constant "embedded"
+PAPER_CONSTANTS = ("paper_a1", "paper_a2", "paper_a3", "paper_b1", "paper_b2", "paper_b3")  # force.PAPER_TERMS
+
+_State = ctypes.c_double * C_STATE
+_Pair = ctypes.c_double * 2
+_Triple = ctypes.c_double * 3
+
+
+class _Law:
+    """The C law's functions (the plugin library's, argument types set once), bound on first use (:func:`_bind`)."""
+
+    names: tuple[str, ...] = ()
+    tension_line = step = step_at_stress = transform = None
+
+
+def _bind() -> type[_Law]:
+    if _Law.step is None:
+        from inchworm_mj.core import plugin
+
+        lib, dp, d = plugin.library(), ctypes.POINTER(ctypes.c_double), ctypes.c_double
+        lib.inchworm_sma_constant_count.argtypes, lib.inchworm_sma_constant_count.restype = [], ctypes.c_int
+        lib.inchworm_sma_constant_name.argtypes = [ctypes.c_int]
+        lib.inchworm_sma_constant_name.restype = ctypes.c_char_p
+        _Law.names = tuple(lib.inchworm_sma_constant_name(i).decode()
+                           for i in range(lib.inchworm_sma_constant_count()))
+        for fn, args in ((lib.inchworm_sma_tension_line, [dp, d, d, d, dp]),
+                         (lib.inchworm_sma_step_at_stress, [dp, dp, d, d, d, dp]),
+                         (lib.inchworm_sma_transform, [dp, d, d, d, d, d, dp]),
+                         (lib.inchworm_sma_step, [dp, dp, d, d, d, dp])):
+            fn.argtypes, fn.restype = args, None
+        _Law.tension_line, _Law.transform = lib.inchworm_sma_tension_line, lib.inchworm_sma_transform
+        _Law.step_at_stress, _Law.step = lib.inchworm_sma_step_at_stress, lib.inchworm_sma_step
+    return _Law
+
+
+def constant_names() -> tuple[str, ...]:
+    """The C law's constants (``SmaConstants`` in ``sma_law.h``), in its order: that of :attr:`SmaModel.constants`."""
+    return _bind().names
 
 
 @dataclass(frozen=True)
@@ -88,6 +132,70 @@ class SmaModel:
     sleeve: Sleeve | None  # None: external assembly
     paper_coefficients: tuple[float, ...] | None  # eq. 7 coefficients; None: the spring law
     _stress_per_force: float  # equivalent tensile stress per newton of tension (Pa/N)
+    # the C law's constants in its order (:func:`constant_names`), float64, C-contiguous: from the fields above
+    constants: np.ndarray = field(init=False, repr=False, compare=False)
+    _c_constants: object = field(init=False, repr=False, compare=False)  # the same memory as a ctypes pointer
+
+    def __post_init__(self) -> None:
+        by_name = self.constants_by_name()
+        names = constant_names()
+        missing, unknown = set(names) - set(by_name), set(by_name) - set(names)
+        if missing or unknown:
+            raise RuntimeError(f"the SMA plugin's constants and SmaModel's differ: the library has "
+                               f"{sorted(missing)} unset, SmaModel sets {sorted(unknown)} it does not know")
+        constants = np.ascontiguousarray([by_name[name] for name in names], dtype=np.float64)
+        constants.flags.writeable = False
+        object.__setattr__(self, "constants", constants)
+        object.__setattr__(self, "_c_constants", constants.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+
+    def __getstate__(self) -> dict:  # pickles (process pools) and copies: the fields; the C view is rebuilt
+        return {k: v for k, v in self.__dict__.items() if k not in ("constants", "_c_constants")}
+
+    def __setstate__(self, state: dict) -> None:
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+        self.__post_init__()
+
+    def constants_by_name(self) -> dict[str, float]:
+        """The C law's constants (``SmaConstants`` in ``sma_law.h``) by name: codes as numbers, sleeve constants 0
+        for the external assembly, eq. 7's coefficients 0 for the spring law."""
+        spring, env, g, law, sl = self.spring, self.env, self.geom, self.spring_law, self.sleeve
+        paper = self.paper_coefficients or (0.0,) * len(PAPER_CONSTANTS)
+        return {
+            "heat_capacity_j_k": self.heat_capacity_j_k, "latent_j": self.latent_j,
+            "conductance_w_k": self.conductance_w_k, "surface_m2": g.surface_m2, "emissivity": env.emissivity,
+            "ambient_k": env.ambient_k, "resistance_martensite_ohm": g.resistance_martensite_ohm,
+            "resistance_austenite_ohm": g.resistance_austenite_ohm, "phase_change": 1.0 if env.phase_change else 0.0,
+            "kinetics": KINETICS_CODES[spring.kinetics], "austenite_start_k": spring.austenite_start_k,
+            "austenite_finish_k": spring.austenite_finish_k, "martensite_start_k": spring.martensite_start_k,
+            "martensite_finish_k": spring.martensite_finish_k,
+            "stress_coeff_austenite_pa_k": spring.stress_coeff_austenite_pa_k,
+            "stress_coeff_martensite_pa_k": spring.stress_coeff_martensite_pa_k,
+            "stress_per_force_pa_n": self._stress_per_force,
+            "embedded": ASSEMBLY_CODES["external" if sl is None else "embedded"],
+            "sleeve_heat_capacity_j_k": 0.0 if sl is None else sl.heat_capacity_j_k,
+            "sleeve_wire_conductance_w_k": 0.0 if sl is None else sl.wire_conductance_w_k,
+            "sleeve_air_conductance_w_k": 0.0 if sl is None else sl.air_conductance_w_k,
+            "sleeve_surface_m2": 0.0 if sl is None else sl.surface_m2,
+            "sleeve_emissivity": 0.0 if sl is None else sl.emissivity,
+            "force_law": FORCE_LAW_CODES["spring" if self.paper_coefficients is None else "paper"],
+            "rate_martensite_n_m": law.rate_martensite_n_m, "rate_austenite_n_m": law.rate_austenite_n_m,
+            "austenite_length_m": law.austenite_length_m, "martensite_set_m": law.martensite_set_m,
+            **{name: float(v) for name, v in zip(PAPER_CONSTANTS, paper, strict=True)},
+            "wire_area_m2": g.wire_area_m2, "reference_length_m": self.reference_length_m,
+        }
+
+    def plugin_config(self) -> dict[str, str]:
+        """:attr:`constants` as the "inchworm.sma" plugin's config attributes (``<config key=... value=...>``):
+        the codes as its words, numbers as ``repr`` (they read back exactly)."""
+        words = {"kinetics": KINETICS_CODES, "force_law": FORCE_LAW_CODES, "embedded": ASSEMBLY_CODES}
+        out = {}
+        for name, value in zip(constant_names(), self.constants.tolist(), strict=True):
+            if name in words:
+                out[name] = next(word for word, code in words[name].items() if code == value)
+            else:
+                out[name] = repr(value)
+        return out
 
     @classmethod
     def from_params(cls, spring: SpringParams, env: ThermalParams) -> "SmaModel":
@@ -138,17 +246,14 @@ class SmaModel:
         return self.reference_length_m * (1.0 - strain_pct / PERCENT)
 
     def tension_line(self, length_m: float, temp_k: float, xi: float) -> tuple[float, float]:
-        """(tension N, d tension / d length N/m) at this state, before clamping to tension only.
+        """(tension N, d tension / d length N/m) at this state, before clamping to tension only (the C law's).
 
         The spring law (:class:`~inchworm_mj.core.sma.force.SpringLaw`) is affine in length (exact for any length while
         taut); eq. 7 gives its tangent: tension = A_wire sigma(strain, T_C), strain = 100 (L_ref - L) / L_ref.
         """
-        if self.paper_coefficients is None:
-            return self.spring_law.tension_line(length_m, xi)
-        c, area, ref = self.paper_coefficients, self.geom.wire_area_m2, self.reference_length_m
-        strain, temp_c = self.strain_pct(length_m), temp_k - ZERO_C_IN_K
-        return (area * force_law.paper_stress(strain, temp_c, c),
-                -area * force_law.paper_stress_slope(strain, temp_c, c) * PERCENT / ref)
+        out = _Pair()
+        _Law.tension_line(self._c_constants, length_m, temp_k, xi, out)
+        return out[0], out[1]
 
     def force(self, length_m: float, xi: float, temp_k: float) -> float:
         """Spring tension (N) at this length, phase and temperature; 0 when slack."""
@@ -195,12 +300,31 @@ class SmaModel:
             stored += self.sleeve.heat_capacity_j_k * (state[4] - t0)
         return stored
 
+    def transform(self, xi: float, heat_front: float, cool_front: float, temp_k: float,
+                  stress_pa: float) -> tuple[float, float, float]:
+        """(xi, heat_front, cool_front) after the state moves to (temp_k, stress_pa) (the C law's kinetics).
+
+        The fronts are the furthest band progress u reached on each branch since the other branch
+        last transformed: heating transforms only beyond the heating front, and a transformation on
+        one branch resets the other branch's front to the current state's progress. So a
+        temperature that wanders back and forth inside a band (sensor noise, latent-heat chatter)
+        transforms nothing until it passes its previous extreme (return-point memory), and a new
+        branch restarts from the fraction reached (xi = xi_rev h(u) / h(u_rev)). The law is ``spring.kinetics``.
+        """
+        out = _Triple()
+        _Law.transform(self._c_constants, xi, heat_front, cool_front, temp_k, stress_pa, out)
+        return out[0], out[1], out[2]
+
     def step(self, state, current_a: float, length_m: float, length_rate_m_s: float,
              dt_s: float) -> tuple[float, ...]:
         """State after ``dt_s`` at constant current and length rate (K, -, -, -[, K]; see :attr:`state_size`)."""
-        tension, slope = self.tension_line(length_m, state[0], state[1])
-        stress_next = self._stress_per_force * max(0.0, tension + slope * length_rate_m_s * dt_s)
-        return self.step_at_stress(state, current_a, stress_next, dt_s)
+        if length_rate_m_s:
+            tension, slope = self.tension_line(length_m, state[0], state[1])
+            stress_next = self._stress_per_force * max(0.0, tension + slope * length_rate_m_s * dt_s)
+            return self.step_at_stress(state, current_a, stress_next, dt_s)
+        c_state = _State(*state) if len(state) == C_STATE else _State(*state, self.env.ambient_k)
+        _Law.step(self._c_constants, c_state, current_a, length_m, dt_s, c_state)  # sma_step: the plugin's
+        return tuple(c_state[:self.state_size])
 
     def step_at_stress(self, state, current_a: float, stress_pa: float, dt_s: float) -> tuple[float, ...]:
         """:meth:`step` with the wire stress (Pa) at the end of the step given (e.g. by a hanging weight).
@@ -210,66 +334,9 @@ class SmaModel:
         solved (Illinois regula falsi between the sensible-only step and the step with the latent
         heat of that step's transformation), so temperature and phase stay consistent and energy
         balances to round-off every step. The sleeve takes the wire's conduction and gives heat
-        to the air (explicit Euler; its time constants are seconds).
+        to the air (explicit Euler; its time constants are seconds). The C law's step
+        (``sma_step_at_stress``).
         """
-        temp_k, xi, heat_front, cool_front = state[0], state[1], state[2], state[3]
-        joule, to_air, to_sleeve = self.heat_flows(state, current_a)
-        if self.sleeve is None:
-            power, tail = joule - to_air, ()
-        else:
-            power = joule - to_sleeve
-            tail = (state[4] + (to_sleeve - to_air) * dt_s / self.sleeve.heat_capacity_j_k,)
-        capacity, latent, spring = self.heat_capacity_j_k, self.latent_j, self.spring
-        d_sensible = power * dt_s / capacity
-        if not self.env.phase_change:
-            return (temp_k + d_sensible, xi, heat_front, cool_front, *tail)
-        kin = kinetics.transform(xi, heat_front, cool_front, temp_k + d_sensible, stress_pa, spring)
-        if kin[0] != xi and latent:
-            kin = self._latent_solve(temp_k, xi, heat_front, cool_front, stress_pa, d_sensible, kin)
-        d_temp = d_sensible + latent * (kin[0] - xi) / capacity
-        return (temp_k + d_temp, *kin, *tail)
-
-    def _latent_solve(self, temp_k: float, xi: float, heat_front: float, cool_front: float, stress_pa: float,
-                      d_sensible: float, kin: tuple[float, float, float]) -> tuple[float, float, float]:
-        """Kinetic state at the root of f(d) = d - d_sensible - H_m (xi(T + d) - xi) / m c (increasing in d).
-
-        First try the root of f with xi(T + d) linearised through the sensible-only step (exact for
-        a straight branch, so usually within tolerance at once); then Illinois regula falsi on the
-        bracket between the sensible-only step and the step with that step's full latent heat.
-        """
-        ratio, spring = self.latent_j / self.heat_capacity_j_k, self.spring
-
-        def f(d: float) -> tuple[float, tuple[float, float, float]]:
-            k = kinetics.transform(xi, heat_front, cool_front, temp_k + d, stress_pa, spring)
-            return d - d_sensible - ratio * (k[0] - xi), k
-
-        a, fa = d_sensible, -ratio * (kin[0] - xi)  # f at the sensible-only step
-        b = d_sensible + ratio * (kin[0] - xi)
-        guess = d_sensible / (1.0 - ratio * (kin[0] - xi) / d_sensible)
-        fg, kin_g = f(guess)
-        if abs(fg) < LATENT_TOLERANCE_K:
-            return kin_g
-        fb, kin_b = f(b)
-        if fb == 0.0 or fa * fb > 0.0:  # the latent step is already consistent
-            return kin_b
-        if fg * fa > 0.0:  # narrow the bracket to the guess
-            a, fa = guess, fg
-        else:
-            b, fb = guess, fg
-        side = 0
-        for _ in range(LATENT_ITERATIONS):
-            c = (a * fb - b * fa) / (fb - fa)
-            fc, kin_c = f(c)
-            if abs(fc) < LATENT_TOLERANCE_K or abs(b - a) < LATENT_TOLERANCE_K:
-                return kin_c
-            if fc * fb > 0.0:
-                b, fb = c, fc
-                if side == -1:
-                    fa *= 0.5
-                side = -1
-            else:
-                a, fa = c, fc
-                if side == 1:
-                    fb *= 0.5
-                side = 1
-        return kin_c
+        c_state = _State(*state) if len(state) == C_STATE else _State(*state, self.env.ambient_k)
+        _Law.step_at_stress(self._c_constants, c_state, current_a, stress_pa, dt_s, c_state)
+        return tuple(c_state[:self.state_size])
