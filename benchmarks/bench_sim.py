@@ -112,9 +112,16 @@ def chain_step_cost(steps: int, repeats: int) -> tuple[float, int, int]:
     return min(step_us(m, d, steps) for _ in range(repeats)), m.nbody, m.nv
 
 
-def plain_cycle_s(params) -> tuple[float, float]:
-    """(wall s, crawl mm) of settling and one cycle of the exported scene in plain MuJoCo: ``mj_step`` alone."""
-    m = mujoco.MjModel.from_xml_string(scene_xml(params))
+def plain_cycle_s(params, sleep_tolerance: float | None = None) -> tuple[float, float]:
+    """(wall s, crawl mm) of settling and one cycle of the exported scene in plain MuJoCo: ``mj_step`` alone; with
+    ``sleep_tolerance`` (m/s), MuJoCo's island sleeping on, the robot allowed to sleep (an actuated tree is not by
+    default)."""
+    spec = mujoco.MjSpec.from_string(scene_xml(params))
+    if sleep_tolerance is not None:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        spec.option.sleep_tolerance = sleep_tolerance
+        spec.body("rear_foot").sleep = mujoco.mjtSleepPolicy.mjSLEEP_ALLOWED
+    m = spec.compile()
     d = mujoco.MjData(m)
     root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
     start = time.perf_counter()
@@ -153,6 +160,10 @@ def main() -> None:
     plain, crawl = min(plain_cycle_s(params) for _ in range(args.cycles))
     print(f"the same cycle in plain MuJoCo (mj_step alone, the plugins driving): {plain:.2f} s wall -> real-time "
           f"factor {CYCLE_S / plain:.0f} ({crawl:.2f} mm/cycle); rest-skipping saves {1 - best / plain:.0%}")
+    for tolerance in (1e-3, 1e-5):
+        slept, slept_crawl = plain_cycle_s(params, tolerance)
+        print(f"the same with MuJoCo's island sleeping (sleep_tolerance {tolerance:g}): {slept:.2f} s wall, "
+              f"{slept_crawl:.2f} mm/cycle (a sleeping robot is not woken by its spring's rising force)")
     with Simulation(params) as sim:
         nbody, nv = sim.model.nbody, sim.model.nv
     for label, t in (("heating, transforming", 18.0), ("hot hold", 40.0), ("cooling", 150.0)):
