@@ -1,4 +1,4 @@
-"""Robots per second for a batch of independent runs: MuJoCo's threaded rollout against separate processes.
+"""Robots per second for a batch of independent runs: MuJoCo's thread pools against threads and processes.
 
 The batch is a 3 x 3 sweep (heater currents x duties) on the default surface, each robot one 240 s drive period
 after the 1 s settle. Two ways on this machine's cores:
@@ -9,12 +9,17 @@ after the 1 s settle. Two ways on this machine's cores:
     chunks of ``--chunk`` steps (the full state history of nine robots would be ~2 GB); each chunk starts from the
     last one's final state (mjSTATE_FULLPHYSICS, plugin state included; the constraint solver's warm start is not
     carried over). Rollout takes every physics step: no rest-skipping.
-(b) separate processes, each running the package's ``simulate`` (rest-skipping on): the project's Dask machinery
+(b) ``mujoco.batch.Batch`` (MuJoCo 4's many simulations of one model on a thread pool, ``--nthread`` threads,
+    persistent): each robot its own compiled model with the heater on its square wave in the plugin
+    (``build_spec(params, drive_in_model=True)``, ``set_models``), stepped ``--chunk`` steps a call; every step, no
+    rest-skipping.
+(c) separate processes, each running the package's ``simulate`` (rest-skipping on): the project's Dask machinery
     (``inchworm_mj.parallel.task_runner``, as ``sweep-friction`` uses it; cluster start-up included) and a plain
-    ``concurrent.futures.ProcessPoolExecutor`` (process start and imports included).
+    ``concurrent.futures.ProcessPoolExecutor`` (process start and imports included);
+(d) threads of this process, each running ``simulate`` (rest-skipping on; MuJoCo and the rest's C release the GIL).
 
-The crawls of (a) and (b) must agree within 1 %. Prints one line per robot (``--quiet``: only the summary), the
-wall time and robots/s of each way, and which is faster. (MuJoCo 4.0.1 has no ``mujoco.batch`` module.)
+The crawls must agree within 1 %. Prints one line per robot (``--quiet``: only the summary), the wall time and
+robots/s of each way, and which is faster.
 Usage: python benchmarks/bench_batch.py [--nthread 2] [--workers 2] [--chunk 5000] [--quiet]
 """
 
@@ -24,7 +29,7 @@ import argparse
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -100,6 +105,41 @@ def rollout_batch(grid: list[tuple[float, float]], nthread: int, chunk: int) -> 
     return crawls, time.perf_counter() - start
 
 
+def mujoco_batch(grid: list[tuple[float, float]], nthread: int, chunk: int) -> tuple[list[float], float]:
+    """Crawls (mm) of the grid's robots through ``mujoco.batch.Batch`` on ``nthread`` threads, each robot its own
+    model with its drive in the plugin, and the wall time (s) (model compilation included)."""
+    from mujoco import batch
+
+    from inchworm_mj.core.build import build_spec
+
+    start = time.perf_counter()
+    params = [params_for(c, d) for c, d in grid]
+    models = [build_spec(p, drive_in_model=True).compile() for p in params]
+    dt = models[0].opt.timestep
+    settle = int(round(params[0].run.settle_s / dt))
+    total = settle + int(round(params[0].run.cycles * params[0].run.period_s / dt))
+    sims = batch.Batch(models[0], nsim=len(grid), nthread=nthread, persistent=True)
+    sims.set_models(models)
+    root = mujoco.mj_name2id(models[0], mujoco.mjtObj.mjOBJ_BODY, "rear_foot")
+    com = sims.bind("subtree_com")
+    sims.step(nstep=settle, stage=mujoco.mjtStage.mjSTAGE_POS)
+    x0 = com[:, root, 0].copy()
+    done = settle
+    while done < total:
+        n = min(chunk, total - done)
+        sims.step(nstep=n, stage=mujoco.mjtStage.mjSTAGE_POS)
+        done += n
+    return [float(x) for x in (com[:, root, 0] - x0) * 1e3], time.perf_counter() - start
+
+
+def thread_batch(grid: list[tuple[float, float]], workers: int) -> tuple[list[float], float]:
+    """Crawls (mm) by ``simulate`` in a ThreadPoolExecutor of ``workers`` threads, and the wall time (s)."""
+    start = time.perf_counter()
+    with ThreadPoolExecutor(workers) as pool:
+        crawls = list(pool.map(simulate_one, *zip(*grid)))
+    return crawls, time.perf_counter() - start
+
+
 def dask_batch(grid: list[tuple[float, float]], workers: int) -> tuple[list[float], float]:
     """Crawls (mm) by ``simulate`` on the project's Dask runner of ``workers`` processes, and the wall time (s)."""
     from inchworm_mj.parallel import task_runner
@@ -129,8 +169,10 @@ def main() -> int:
     print(f"{len(grid)} robots, one 240 s cycle each; load average at start: {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores; mujoco {mujoco.__version__}", flush=True)
     ways = {f"rollout, {args.nthread} threads": rollout_batch(grid, args.nthread, args.chunk),
+            f"mujoco.batch, {args.nthread} threads": mujoco_batch(grid, args.nthread, args.chunk),
             f"dask, {args.workers} processes": dask_batch(grid, args.workers),
-            f"process pool, {args.workers} processes": pool_batch(grid, args.workers)}
+            f"process pool, {args.workers} processes": pool_batch(grid, args.workers),
+            f"simulate in {args.workers} threads": thread_batch(grid, args.workers)}
     names = list(ways)
     reference = ways[names[0]][0]
     worst = 0.0

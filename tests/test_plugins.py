@@ -7,6 +7,7 @@ is MuJoCo's model error naming it, and the package's rest-skipping on top of the
 from __future__ import annotations
 
 import json
+import dataclasses
 import math
 import re
 import subprocess
@@ -175,6 +176,28 @@ def test_ctrl_square_wave_equals_the_drive_in_the_model(short_params) -> None:
         b.ctrl[heater] = square_wave(p, b.time)
         mujoco.mj_step(ctrl_model, b)
     assert_same(a, b)
+
+
+def test_mujoco_batch_runs_each_robot_on_its_own_model(short_params) -> None:
+    """MuJoCo 4's ``mujoco.batch`` with a model per simulation (``set_models``: one layout, other parameters, here the
+    heater's current in the plugin's config) on 2 threads, its data shared among the simulations a thread runs:
+    each robot equals its own plain run bit for bit (the plugins read their config again when their data is stepped
+    on another model than the one it was made for)."""
+    from mujoco import batch
+
+    currents = (4.0, 2.0, 3.0)
+    models = [build_spec(dataclasses.replace(short_params, run=dataclasses.replace(short_params.run, current_a=c)),
+                         drive_in_model=True).compile() for c in currents]
+    n = steps(models[0], 10.0)
+    sims = batch.Batch(models[0], nsim=len(models), nthread=2)
+    sims.set_models(models)
+    qpos, plugin_state = sims.bind("qpos"), sims.bind("plugin_state")
+    sims.step(nstep=n)
+    for i, m in enumerate(models):
+        alone = mujoco.MjData(m)
+        mujoco.mj_step(m, alone, n)
+        assert np.array_equal(qpos[i], alone.qpos) and np.array_equal(plugin_state[i], alone.plugin_state)
+    assert len({float(t) for t in plugin_state[:, 0]}) == len(currents)  # three wire temperatures
 
 
 # -- 3. mj_forward ---------------------------------------------------------------------------------------------------

@@ -68,7 +68,7 @@ class Simulation:
         mujoco.mj_forward(m, d)
         check_step(m, d, law, FEET)
         # views into fixed buffers, made once (each attribute access builds a new view)
-        self._site_xpos, self._subtree_com = d.site_xpos, d.subtree_com
+        self._site_xpos, self._subtree_com, self._plugin_state = d.site_xpos, d.subtree_com, d.plugin_state
         self.rest = Rest(m, d, self.feet, self.spring, self._sma_interval_s, params.contact.rest_speed_m_s,
                          params.contact.rest_force_n)
         self.advance_to(params.run.settle_s)  # settle on the floor, heater off
@@ -206,7 +206,7 @@ class Simulation:
         """Raise :class:`SimulationError` if the state is not finite or not physical."""
         if not math.isfinite(self.sma_temp_k) or not 0.0 <= self.martensite_frac <= 1.0:
             raise SimulationError(f"SMA state left its range at t = {self.time_s:.3f} s; check the [spring] values")
-        if not all(np.all(np.isfinite(foot.z)) for foot in self.feet):
+        if not np.isfinite(self._plugin_state).all():
             raise SimulationError(f"a sole's state is not finite at t = {self.time_s:.3f} s (a division by zero or an "
                                   f"overflow in its law); check the surface's coefficients and the [sole] values")
         if not self._unchecked:  # no physics step since the last check

@@ -80,7 +80,7 @@ void sma_transform(const SmaConstants* c, double xi, double heat_front, double c
 
 static double loss_to_air(double temp_k, double ambient_k, double conductance_w_k, double area_m2,
                           double emissivity) {
-  double radiation = emissivity * STEFAN_BOLTZMANN_W_M2K4 * area_m2 * (pow(temp_k, 4) - pow(ambient_k, 4));
+  double radiation = emissivity * STEFAN_BOLTZMANN_W_M2K4 * area_m2 * (temp_k * temp_k * temp_k * temp_k - ambient_k * ambient_k * ambient_k * ambient_k);
   return conductance_w_k * (temp_k - ambient_k) + radiation;
 }
 

@@ -28,6 +28,7 @@ static const char* const ATTRIBUTES[] = {
 static int slot = -1;
 
 typedef struct {
+  const mjModel* model;  /* the model the config was read from (a host may step this data on another of its kind) */
   SmaConstants c;
   int actuator;
   double damping_n_s_m, initial_martensite, drive_current_a, drive_period_s, drive_on_s, drive_start_s;
@@ -126,8 +127,23 @@ static int init(const mjModel* m, mjData* d, int instance) {
     free(s);
     return -1;
   }
+  s->model = m;
   d->plugin_data[instance] = (uintptr_t)s;
   return 0;
+}
+
+/* the instance's data, its config read again from m if the data is stepped on another model than the one it was
+   made for (mujoco.batch's set_models: models of one layout, other parameters) */
+static Sma* sma_data(const mjModel* m, mjData* d, int instance) {
+  Sma* s = (Sma*)d->plugin_data[instance];
+  if (s->model != m) {
+    Sma fresh = *s;
+    if (read_config(m, instance, &fresh)) {
+      fresh.model = m;
+      *s = fresh;
+    }
+  }
+  return s;
 }
 
 static void destroy(mjData* d, int instance) {
@@ -157,7 +173,7 @@ static double heater_current(const mjModel* m, const mjData* d, const Sma* s) {
 }
 
 static void compute(const mjModel* m, mjData* d, int instance, int capability) {
-  Sma* s = (Sma*)d->plugin_data[instance];
+  Sma* s = sma_data(m, d, instance);
   const mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
   int a = s->actuator;
   double length = d->actuator_length[a], line[2];
@@ -170,7 +186,7 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability) {
 }
 
 static void advance(const mjModel* m, mjData* d, int instance) {
-  Sma* s = (Sma*)d->plugin_data[instance];
+  Sma* s = sma_data(m, d, instance);
   if (!s->computed) {
     return;
   }
@@ -184,7 +200,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
 }
 
 void sma_rest(const mjModel* m, mjData* d, int instance, int nsteps) {
-  Sma* s = (Sma*)d->plugin_data[instance];
+  Sma* s = sma_data(m, d, instance);
   mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
   double length = d->actuator_length[s->actuator], dt = m->opt.timestep, time = d->time;
   for (int i = 0; i < nsteps; i++) {

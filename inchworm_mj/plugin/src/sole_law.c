@@ -8,8 +8,9 @@ double sole_directional_coefficient(const double coeffs[3], double ux, double uy
   if (uy == 0.0) {
     return along;
   }
-  /* 1 / mu^2 = cos^2 / mu_along^2 + sin^2 / mu_side^2 */
-  return hypot(ux, uy) / hypot(ux / along, uy / coeffs[SOLE_SIDEWAYS]);
+  /* 1 / mu^2 = cos^2 / mu_along^2 + sin^2 / mu_side^2 (sqrt, not hypot: no overflow at these sizes, and faster) */
+  double ax = ux / along, ay = uy / coeffs[SOLE_SIDEWAYS];
+  return sqrt(ux * ux + uy * uy) / sqrt(ax * ax + ay * ay);
 }
 
 double sole_reference_coefficient(const double static_mu[3], double mu_k, double ux, double uy, double age_s,
@@ -69,7 +70,7 @@ int sole_step(double* z, double* age, const double* k, const double* w, int n, c
   int sliding = 0;
   for (int i = 0; i < n; i++) {
     double zx = z[2*i] + dx, zy = z[2*i + 1] + dy;
-    double size = hypot(zx, zy);
+    double size = sqrt(zx * zx + zy * zy);
     double mu_k = sole_directional_coefficient(kinetic_mu, zx, zy);
     double mu_ref = sole_reference_coefficient(static_mu, mu_k, zx, zy, age[i], rule->dwell, rule->heal_s);
     double scale_n = w[i] * load * rule->rate * mu_k;

@@ -25,6 +25,7 @@ static const char* const ATTRIBUTES[] = {
 static int slot = -1;
 
 typedef struct {
+  const mjModel* model;  /* the model the config was read from (a host may step this data on another of its kind) */
   int body, geom, rows, n;
   double rows_local[MAX_ROWS][3];  /* the rows' points in the foot's frame (m) */
   double k[MAX_ELEMENTS], w[MAX_ELEMENTS];
@@ -120,8 +121,23 @@ static int init(const mjModel* m, mjData* d, int instance) {
     return -1;
   }
   s->age = s->z + 2 * s->rows * s->n;
+  s->model = m;
   d->plugin_data[instance] = (uintptr_t)s;
   return 0;
+}
+
+/* the instance's data, its config read again from m if the data is stepped on another model than the one it was
+   made for (mujoco.batch's set_models: models of one layout, other parameters) */
+static Sole* sole_data(const mjModel* m, mjData* d, int instance) {
+  Sole* s = (Sole*)d->plugin_data[instance];
+  if (s->model != m) {
+    Sole fresh = *s;
+    if (read_config(m, instance, &fresh) && fresh.rows == s->rows && fresh.n == s->n) {
+      fresh.model = m;
+      *s = fresh;
+    }
+  }
+  return s;
 }
 
 static void destroy(mjData* d, int instance) {
@@ -145,7 +161,7 @@ static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance
 }
 
 static void compute(const mjModel* m, mjData* d, int instance, int capability) {
-  Sole* s = (Sole*)d->plugin_data[instance];
+  Sole* s = sole_data(m, d, instance);
   const mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
   int rows = s->rows, n = s->n, b = s->body;
   const mjtNum *pos = d->xpos + 3*b, *mat = d->xmat + 9*b, *com = d->xipos + 3*b, *cvel = d->cvel + 6*b;
@@ -206,7 +222,7 @@ static double contact_normal(const mjModel* m, const mjData* d, int geom) {
 }
 
 static void advance(const mjModel* m, mjData* d, int instance) {
-  Sole* s = (Sole*)d->plugin_data[instance];
+  Sole* s = sole_data(m, d, instance);
   if (!s->computed) {
     return;
   }
@@ -222,7 +238,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
 }
 
 void sole_rest(const mjModel* m, mjData* d, int instance, double duration_s) {
-  Sole* s = (Sole*)d->plugin_data[instance];
+  Sole* s = sole_data(m, d, instance);
   mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
   int rows = s->rows, n = s->n;
   double moves[2*MAX_ROWS] = {0}, forces[2*MAX_ROWS];
