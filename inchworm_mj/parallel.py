@@ -1,9 +1,10 @@
 """Independent simulations in parallel, one way for every command: each call is one Dask task.
 
 By default the tasks run on an embedded ``LocalCluster``: one worker process per local core, one thread each (a
-simulation is single-threaded and holds the GIL between its native steps). ``--scheduler ADDRESS`` sends them to
-an existing Dask scheduler instead; its workers need this package (same version) installed. ``--workers 1``
-(with no scheduler) runs the calls one after another in the command's own process, with no cluster at all.
+simulation is single-threaded and holds the GIL only between its MuJoCo steps: ``mj_step`` and the plugins' C
+release it). ``--scheduler ADDRESS`` sends them to an existing Dask scheduler instead; its workers need this
+package (same version) installed. ``--workers 1`` (with no scheduler) runs the calls one after another in the
+command's own process, with no cluster at all.
 """
 
 from __future__ import annotations

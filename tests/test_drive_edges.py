@@ -1,4 +1,4 @@
-"""The square wave's switching times are honoured exactly, wherever they fall in an SMA interval."""
+"""The square wave's switching times are honoured exactly, wherever they fall in a drive interval."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def test_next_edge_walks_the_square_wave() -> None:
 
 @pytest.mark.parametrize("period_s, duty", [(1.0, 0.25), (2.0, 0.013), (1.0, 0.999), (240.0, 0.25)])
 def test_the_heater_is_on_for_the_duty_asked_for(period_s, duty) -> None:
-    """On-times of 13 ms to 999 ms against the 50 ms SMA update: the heater's on-time is the duty's, to rounding."""
+    """On-times of 13 ms to 999 ms against the 50 ms drive interval: the heater's on-time is the duty's, to rounding."""
     r = simulate(load_params(overrides={"run": {"cycles": 2, "period_s": period_s, "duty": duty, "settle_s": 0.0,
                                                 "record_hz": 1.0}}))
     assert r.summary()["heater_on_frac"] == pytest.approx(duty, abs=1e-9)
@@ -26,8 +26,8 @@ def test_the_heater_is_on_for_the_duty_asked_for(period_s, duty) -> None:
 
 def test_an_on_time_inside_an_sma_interval_heats_as_with_intervals_on_its_edges() -> None:
     """13 ms pulses of 10 A every second, phase change off (the wire's temperature then follows the heat balance
-    alone): the 50 ms SMA update, which splits its intervals at the edges, against a 1 ms update, whose intervals
-    end on them. Without the split each pulse would last a whole 50 ms interval: 3.8 x the heat."""
+    alone): the 50 ms drive interval, split at the edges, against a 1 ms one, whose intervals end on them. Without
+    the split each pulse would last a whole 50 ms interval: 3.8 x the heat."""
     def peak_rise_k(sma_step_s: float) -> float:
         p = load_params(overrides={"run": {"cycles": 10, "period_s": 1.0, "duty": 0.013, "settle_s": 0.0,
                                            "current_a": 10.0},

@@ -110,10 +110,9 @@ def wood_cycle() -> dict:
 
 @pytest.mark.xdist_group("wood_cycle")
 def test_sma_update_interval_is_converged(wood_cycle) -> None:
-    """The SMA state, heater current and force law are updated every ``contact.sma_step_s`` (50 ms); updated
-    at every 2 ms step instead, the paper's cycle on wood crawls within 0.3 % and with the same holding-foot
-    back-slip within 3 %. (Extrapolating the wire's stress with the instantaneous length rate over 10 ms
-    instead moved this crawl by 13 %.)"""
+    """The heater current is set and the rest checked every ``contact.sma_step_s`` (50 ms; the SMA state advances
+    every step in its plugin); every 2 ms step instead, the paper's cycle on wood crawls within 0.3 % and with the
+    same holding-foot back-slip within 3 %."""
     coarse = wood_cycle
     fine = simulate(load_params(overrides={**WOOD, "contact": {"sma_step_s": 0.002}})).summary()
     assert coarse["displacement_mm_per_cycle"] == pytest.approx(fine["displacement_mm_per_cycle"], rel=0.003)

@@ -164,7 +164,7 @@ def headless(request):
 
 def test_the_stepper_runs_the_projects_simulation_with_the_panels_drive(headless) -> None:
     """Reference: a Simulation of its own with the paper's square wave from t = 0, advanced to the same drive time:
-    the same samples to the last bit (the soles and SMA updates of Simulation.advance_to, not a bare mj_step)."""
+    the same samples to the last bit (the drive intervals and rest of Simulation.advance_to, not a bare mj_step)."""
     headless.send(DriveRequestEvent(PAPER))  # before any frame: the drive starts at t = 0
     headless.until(20.0)
     t = headless.run.time_s
@@ -175,7 +175,7 @@ def test_the_stepper_runs_the_projects_simulation_with_the_panels_drive(headless
     assert rows[-1, 0] == t and np.all(np.diff(rows[:, 0]) == pytest.approx(0.05))  # one sample per 50 ms frame
     temp = rows[:, COLUMNS.index("sma_temp_k")]
     assert temp[0] == pytest.approx(AMBIENT_K) and temp[-1] > AMBIENT_K + 20.0
-    # Studio's data (what it streams and records) carries the SMA state: act = [T, xi, ...]
+    # Studio's data (what it streams and records) carries the SMA state: the heater plugin's state [T, xi, ...]
     assert sma_state(headless.stepper.model, headless.stepper.data)[0] == temp[-1] and headless.stepper.data.time == t
     status = headless.snapshots[RunStatusSnapshot]
     assert status.heating and status.settings == PAPER and status.error == ""
@@ -189,7 +189,7 @@ def test_a_refused_drive_switches_the_heater_off_and_says_why(headless) -> None:
     status = headless.snapshots[RunStatusSnapshot]
     assert not status.heating and status.error.startswith("--current: got 30 A; allowed: 0 to")
     headless.until(headless.run.time_s + 0.2)
-    assert headless.run.sim.current_a == 0.0  # off from the next SMA update on
+    assert headless.run.sim.current_a == 0.0  # off from the next drive interval on
 
 
 def test_pause_holds_the_run_and_a_step_is_one_sma_update(headless) -> None:

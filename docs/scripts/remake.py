@@ -3,7 +3,7 @@
 Each table in the docs names the section of this script that remakes it:
 
     python docs/scripts/remake.py surfaces      # README, docs/calibration.md: compare-surfaces, 3 cycles
-    python docs/scripts/remake.py convergence   # docs/architecture.md: time step, SMA interval, rest on/off
+    python docs/scripts/remake.py convergence   # docs/architecture.md: time step, drive interval, rest on/off
     python docs/scripts/remake.py sensitivity   # docs/calibration.md: each sourced band's ends, one at a time
     python docs/scripts/remake.py tribometer    # docs/friction.md: the drag test of the rear foot on sandpaper
     python docs/scripts/remake.py trace         # docs/friction.md: the example trace's fit and what it carries
@@ -40,6 +40,8 @@ from inchworm_mj.core.config import load_params, load_surface
 from inchworm_mj.fit import friction
 from inchworm_mj.core.params import load_bands
 from inchworm_mj.core.sim import simulate
+from inchworm_mj.uncertainty.inputs import make_input
+from inchworm_mj.uncertainty.study import timestep_for
 
 DATA = Path(str(resources.files("inchworm_mj.data")))
 SURFACES = ("wood", "paper", "sandpaper")
@@ -101,18 +103,19 @@ def convergence(tmp: Path) -> None:
            for s in SURFACES}
     body = [[label, *(f"{one[s][i]['displacement_mm_per_cycle']:.4f} ({one[s][i]['max_sma_temp_c']:.2f} C)"
                       for s in SURFACES)] for i, (label, _) in enumerate(intervals)]
-    print("\nOne cycle at 2 ms steps, the SMA updated every ..., mm (peak temperature):\n")
-    print(table(["SMA update", *SURFACES], body))
+    print("\nOne cycle at 2 ms steps, the drive read and the rest checked every ..., mm (peak temperature):\n")
+    print(table(["drive interval", *SURFACES], body))
 
 
 def sensitivity(tmp: Path) -> None:
-    bands = load_bands()
+    bands, base = load_bands(), load_params()
     sole_keys = [k for k in bands if k.startswith("sole.")]
     cases: list[tuple[str, dict, dict[str, str]]] = [("none (the band middles)", {}, {})]
     for key in sole_keys:
         section, name = key.split(".")
+        sampled = make_input(key, bands[key], base)  # a whole number's end: its nearest allowed value (a row multiple)
         for end in ("low", "high"):
-            value = getattr(bands[key], end)
+            value = sampled.value(getattr(bands[key], end))
             cases.append((f"`{name}` {value:g} ({end})", {section: {name: value}}, {}))
     for surface in SURFACES:
         key = f"surfaces.{surface}.roughness_m"
@@ -128,11 +131,13 @@ def sensitivity(tmp: Path) -> None:
         for s in SURFACES:
             p = load_params(overrides={**overrides, "run": {"surface": s, "cycles": 1}},
                             surface_file=extra.get("surface_file"))
+            p = dataclasses.replace(p, contact=dataclasses.replace(p.contact, timestep_s=timestep_for(p)))  # as uncertainty
             crawl.append(simulate(p).summary()["displacement_mm_per_cycle"])
         order = " > ".join(s for _, s in sorted(zip(crawl, SURFACES), reverse=True))
         body.append([label, *(f"{c:.2f}" for c in crawl), order])
         print(f"  {label}: done", file=sys.stderr, flush=True)
-    print("First cycle of the paper's drive from a straight body, mm, one band end at a time:\n")
+    print("First cycle of the paper's drive from a straight body, mm, one band end at a time (soles too stiff for the 2 ms "
+          "step run at a halved one, as uncertainty's samples do):\n")
     print(table(["change", *SURFACES, "order"], body))
 
 
@@ -304,7 +309,7 @@ def bristle(tmp: Path) -> None:
     p = load_params()
     sole, young = p.sole, p.body.young_pa
     with Simulation(p) as sim:  # settled, heater off: each foot's normal load
-        loads = {foot: float(f._load[0]) for foot, f in zip(("rear", "front"), sim.feet)}
+        loads = {foot: f.load_n for foot, f in zip(("rear", "front"), sim.feet)}
     flat = {foot: n / sole.bristles for foot, n in loads.items()}
     two_rows = {foot: n / (2 * sole.bristles // sole.rows) for foot, n in loads.items()}
     upright = Bristle(sole.bristle_length_m, sole.bristle_base_radius_m, sole.bristle_tip_radius_m, young, 0.0)

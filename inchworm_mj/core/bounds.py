@@ -2,7 +2,7 @@
 ``models/params.toml`` and ``models/control.toml``, by ``section.key``) and one for the command-line options.
 
 A range is physical (a friction coefficient above 0) or practical: what the model represents and what a run
-here finishes in (a drive period from 1 s, which the 50 ms SMA update resolves, to a day; at most 1,000
+here finishes in (a drive period from 1 s, which the 50 ms drive interval resolves, to a day; at most 1,000
 cycles). A run that would take more than :data:`LONG_RUN_S` of wall time is refused unless ``--allow-long``.
 """
 

@@ -1,6 +1,6 @@
 """Heater current as a function of time and of what the drive can sense (A, s, K).
 
-At every SMA update (`contact.sma_step_s`) the simulation asks its drive for the current, passing the true SMA
+At every drive interval (`contact.sma_step_s`) the simulation asks its drive for the current, passing the true SMA
 temperature and martensite fraction. Open-loop drives ignore them; closed-loop drives pass them
 through their sensor model (:mod:`inchworm_mj.core.sensor`) and act only on the sensed values.
 :func:`make_drive` builds the drive of a run from ``params.drive``.
@@ -49,7 +49,7 @@ class SquareWave:
         return self.current_a if phase < self.on_time_s else 0.0
 
     def next_edge(self, t_s: float) -> float:
-        """The first switching time (s) after ``t_s``: the simulation splits an SMA interval there."""
+        """The first switching time (s) after ``t_s``: the simulation splits a drive interval there."""
         if t_s < 0.0:
             return 0.0
         start = math.floor(t_s / self.period_s) * self.period_s

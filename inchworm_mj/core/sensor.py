@@ -13,7 +13,7 @@ Two sensors, chosen by ``drive.sensor`` in ``models/params.toml``:
   reverse-transformation temperature (M_s + M_f) / 2 (how re-extension is sensed).
 
 Sensors are stateful (lag, sample-and-hold, a seeded noise generator: runs are deterministic);
-:meth:`Thermocouple.update` is called each time the drive is asked for the current (every SMA update) with the
+:meth:`Thermocouple.update` is called each time the drive is asked for the current (every drive interval) with the
 true state, :meth:`Thermocouple.reading` returns what
 the controller sees.
 """

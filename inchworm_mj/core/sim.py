@@ -38,7 +38,7 @@ from inchworm_mj.core.sma.model import SmaModel
 FEET = ("rear", "front")  # the robot's feet by name
 MAX_SPEED_M_S = 1.0  # a 60 mm crawler moving faster than this has blown up
 CHECK_EVERY = 100  # steps between blow-up checks when not recording
-EDGE_TOLERANCE_S = 1e-9  # a drive edge this close to an SMA interval's end falls on it (whole steps sum inexactly)
+EDGE_TOLERANCE_S = 1e-9  # a drive edge this close to a drive interval's end falls on it (whole steps sum inexactly)
 
 
 class Simulation:
@@ -158,13 +158,13 @@ class Simulation:
             self.peak_temp_k = max(self.peak_temp_k, self.spring.temp_k)
 
     def _segments(self) -> list[tuple[float, float]]:
-        """The heater current over the coming SMA interval: (current A, duration s) parts, split at the drive's
+        """The heater current over the coming drive interval: (current A, duration s) parts, split at the drive's
         switching times (a drive with ``next_edge``), so a short on- or off-time is honoured exactly."""
         t, end = self.time_s, self.time_s + self._sma_interval_s
         if not self._driving:
             return [(0.0, self._sma_interval_s)]
         next_edge = getattr(self.drive, "next_edge", None)
-        if next_edge is None:  # a drive that switches only at SMA updates (it is told the state at each)
+        if next_edge is None:  # a drive that switches only at drive intervals (it is told the state at each)
             state = self.spring.state()
             current = self.drive.current(t, state[0], state[1])
             self.heater_on_s += self._sma_interval_s if current > 0.0 else 0.0

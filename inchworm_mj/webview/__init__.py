@@ -1,7 +1,7 @@
 """``view --web``: the simulation served live (or a finished run replayed) through MuJoCo Studio's web viewer.
 
-The host steps the project's own :class:`inchworm_mj.core.sim.Simulation` (native soles, SMA updates)
-with no display; the browser draws the scene in WebGL. Modules, one job each:
+The host steps the project's own :class:`inchworm_mj.core.sim.Simulation` (its MuJoCo engine plugins every step,
+the drive every 50 ms) with no display; the browser draws the scene in WebGL. Modules, one job each:
 
 - :mod:`.series`: the run's samples keyed by drive time (what the panel plots and shows while scrubbing);
 - :mod:`.heater`: the drive the panel switches on and off, validated like the command line's;

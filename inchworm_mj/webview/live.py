@@ -1,5 +1,5 @@
-"""The live run: the project's :class:`~inchworm_mj.core.sim.Simulation` (native soles, SMA updates), heater off
-until the panel starts the drive.
+"""The live run: the project's :class:`~inchworm_mj.core.sim.Simulation` (its engine plugins every step, the drive
+every 50 ms), heater off until the panel starts the drive.
 
 Only :meth:`Simulation.advance_to` steps it. What Studio gets is a copy of MuJoCo's state
 (:meth:`LiveRun.show`) in a model and data of Studio's own, so nothing the browser sends (state
@@ -21,7 +21,7 @@ STATE = int(mujoco.mjtState.mjSTATE_INTEGRATION)  # what Studio streams and reco
 
 
 class LiveRun:
-    """One robot on one surface, stepped in frames of one SMA update (``contact.sma_step_s``, 50 ms)."""
+    """One robot on one surface, stepped in frames of one drive interval (``contact.sma_step_s``, 50 ms)."""
 
     replay = False
     end_s = float("inf")

@@ -1,7 +1,7 @@
 """The Studio simulation plugin that steps the run in place of Studio's ``StepControl``.
 
 Each of Studio's ``StepEvent`` s advances the run (:class:`.live.LiveRun` through
-``Simulation.advance_to``, or :class:`.replay.ReplayRun`) by whole frames (one SMA update, or one
+``Simulation.advance_to``, or :class:`.replay.ReplayRun`) by whole frames (one drive interval, or one
 recorded row), as many as the wall-clock time since the last one asks for at ``--speedup``
 drive seconds per second, scaled by Studio's speed (100 % = ``--speedup``), then copies the
 frame into Studio's model and data, which Studio streams to the browser and records in its
@@ -9,8 +9,8 @@ history (``SimHistory``). Every frame's sample goes to the panel (:class:`.event
 
 Studio's own controls: Pause/Run and the speed (``StepControlSnapshot``), Step (one frame),
 Reset (the run starts over, heater off; Reload and a model dropped onto the page do nothing), scrubbing (``SimHistory`` loads a recorded frame into
-Studio's data; the simulation is not rewound: its soles and drive live outside MuJoCo's state,
-so Run goes on from the newest frame). The panel's drive requests (:class:`.events.DriveRequestEvent`)
+Studio's data; the simulation is not rewound: what Studio loads is a copy, and the drive lives outside MuJoCo's
+state, so Run goes on from the newest frame). The panel's drive requests (:class:`.events.DriveRequestEvent`)
 go through the command line's checks; a refusal or a simulation fault switches the heater off.
 """
 
