@@ -1,4 +1,5 @@
-"""The square wave's switching times are honoured exactly, wherever they fall in a drive interval."""
+"""The square wave's switching times are honoured to the nearest physics step (the heater current is a step's ctrl),
+wherever they fall in a drive interval."""
 
 from __future__ import annotations
 
@@ -18,10 +19,12 @@ def test_next_edge_walks_the_square_wave() -> None:
 
 @pytest.mark.parametrize("period_s, duty", [(1.0, 0.25), (2.0, 0.013), (1.0, 0.999), (240.0, 0.25)])
 def test_the_heater_is_on_for_the_duty_asked_for(period_s, duty) -> None:
-    """On-times of 13 ms to 999 ms against the 50 ms drive interval: the heater's on-time is the duty's, to rounding."""
-    r = simulate(load_params(overrides={"run": {"cycles": 2, "period_s": period_s, "duty": duty, "settle_s": 0.0,
-                                                "record_hz": 1.0}}))
-    assert r.summary()["heater_on_frac"] == pytest.approx(duty, abs=1e-9)
+    """On-times of 26 ms to 999 ms against the 50 ms drive interval: the heater's on-time is the duty's to the
+    nearest 2 ms step at each switch (within one step a period: 0.999 s is 499.5 steps)."""
+    p = load_params(overrides={"run": {"cycles": 2, "period_s": period_s, "duty": duty, "settle_s": 0.0,
+                                       "record_hz": 1.0}})
+    r = simulate(p)
+    assert r.summary()["heater_on_frac"] == pytest.approx(duty, abs=p.contact.timestep_s / period_s + 1e-12)
 
 
 def test_an_on_time_inside_an_sma_interval_heats_as_with_intervals_on_its_edges() -> None:

@@ -63,7 +63,7 @@ class Simulation:
         self._start_step = 0  # the physics step at which the drive starts (time counts in whole steps)
         self._driving = False  # heater off while settling
         self._unchecked = False  # physics steps taken since the last check()
-        self.heater_on_s = 0.0  # drive time with the heater on (s), exact to the drive's switching times
+        self.heater_on_s = 0.0  # drive time with the heater on (s): the steps it was on, at rest or stepped
         self.peak_temp_k = 0.0  # the highest wire temperature at any drive interval's start or end (K)
         mujoco.mj_forward(m, d)
         check_step(m, d, law, FEET)
@@ -148,6 +148,7 @@ class Simulation:
                 schedule.append([current, end - done])
                 done = end
         schedule[-1][1] += self._sma_steps - done
+        self.heater_on_s += sum(steps for current, steps in schedule if current > 0.0) * self._dt
         rest = self.rest
         resting = rest.resting or rest.at_rest()
         if resting and not rest.resting:
@@ -159,16 +160,15 @@ class Simulation:
 
     def _segments(self) -> list[tuple[float, float]]:
         """The heater current over the coming drive interval: (current A, duration s) parts, split at the drive's
-        switching times (a drive with ``next_edge``), so a short on- or off-time is honoured exactly."""
+        switching times (a drive with ``next_edge``); :meth:`_begin_interval` puts each switch on its nearest physics
+        step (the heater current is a step's ``ctrl``)."""
         t, end = self.time_s, self.time_s + self._sma_interval_s
         if not self._driving:
             return [(0.0, self._sma_interval_s)]
         next_edge = getattr(self.drive, "next_edge", None)
         if next_edge is None:  # a drive that switches only at drive intervals (it is told the state at each)
             state = self.spring.state()
-            current = self.drive.current(t, state[0], state[1])
-            self.heater_on_s += self._sma_interval_s if current > 0.0 else 0.0
-            return [(current, self._sma_interval_s)]
+            return [(self.drive.current(t, state[0], state[1]), self._sma_interval_s)]
         segments = []
         while True:
             edge = next_edge(t)
@@ -176,7 +176,6 @@ class Simulation:
             current = self.drive.current(0.5 * (t + stop))  # mid-part: clear of the edges' rounding
             duration = self._sma_interval_s if not segments and stop >= end else stop - t
             segments.append((current, duration))
-            self.heater_on_s += duration if current > 0.0 else 0.0
             if stop >= end:
                 return segments
             t = stop
