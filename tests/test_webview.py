@@ -17,6 +17,8 @@ from mujoco.studio import launch_thread, messages, sim, sim_history, viewer_hand
 
 from conftest import AMBIENT_K, start_web_server
 from inchworm_mj.cli import build_parser, main
+from inchworm_mj.core.actuator import sma_state_address
+from inchworm_mj.core.build import build_model
 from inchworm_mj.core.config import load_params
 from inchworm_mj.core.drive import SquareWave
 from inchworm_mj.core.errors import ConfigError
@@ -38,10 +40,11 @@ LOOPBACK_HEX = "0100007F"  # 127.0.0.1 as /proc/net/tcp writes it (little-endian
 
 
 def sma_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """The heater's SMA plugin state in ``data``: T (K), xi, ..."""
-    heater = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
-    adr = int(model.plugin_stateadr[model.actuator_plugin[heater]])
-    return data.plugin_state[adr:adr + int(model.plugin_statenum[model.actuator_plugin[heater]])]
+    """The heater's SMA plugin state in Studio's ``data`` of the display ``model`` (no plugins): T (K), xi, ...,
+    copied into its userdata at the place the simulated model keeps it."""
+    assert model.nplugin == 0  # Studio's page runs MuJoCo in the browser, which cannot load the plugins
+    adr = sma_state_address(build_model(load_params()))
+    return data.userdata[adr:adr + 7]
 
 
 def row(**values: float) -> np.ndarray:

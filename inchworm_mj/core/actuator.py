@@ -32,6 +32,13 @@ def sma_config(sma: SmaModel, params: Params, drive_in_model: bool) -> dict[str,
                zip(("drive_current_a", "drive_period_s", "drive_on_s", "drive_start_s"), drive)}}
 
 
+def sma_state_address(model: mujoco.MjModel) -> int:
+    """Where the heater's SMA plugin state starts in ``model``'s plugin state (a display model's userdata holds a copy
+    of it, :func:`inchworm_mj.core.build.build_display_model`)."""
+    heater = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
+    return int(model.plugin_stateadr[model.actuator_plugin[heater]])
+
+
 class SpringActuator:
     """The heater ``heater`` of ``model``/``data`` on the tendon ``sma_spring``: a view of its plugin's state."""
 
@@ -39,8 +46,7 @@ class SpringActuator:
         self.sma = sma
         self.index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
         self._tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "sma_spring")
-        instance = int(model.actuator_plugin[self.index])
-        adr, size = int(model.plugin_stateadr[instance]), int(model.plugin_statenum[instance])
+        adr, size = sma_state_address(model), int(model.plugin_statenum[model.actuator_plugin[self.index]])
         if size != STATE_SIZE:
             raise RuntimeError(f"the SMA plugin holds {size} numbers; this package reads {STATE_SIZE} (a plugin "
                                f"library of another version)")

@@ -151,10 +151,11 @@ def _add_sole(spec: mujoco.MjSpec, p: Params, name: str, coefficients_of: str) -
     spec.body(f"{name}_foot").plugin = plugin
 
 
-def build_spec(p: Params, drive_in_model: bool = False) -> mujoco.MjSpec:
+def build_spec(p: Params, drive_in_model: bool = False, plugins: bool = True) -> mujoco.MjSpec:
     """The parameterised MjSpec of scene + robot (not yet compiled). The heater's current is its ``ctrl``; with
     ``drive_in_model`` the SMA plugin switches it itself, the drive's square wave from ``run.settle_s`` on (a
-    model that crawls in any MuJoCo host: ``export-model``)."""
+    model that crawls in any MuJoCo host: ``export-model``). Without ``plugins`` the robot has no engine plugins:
+    the heater is a plain actuator without force (:func:`build_display_model`)."""
     spec = _template()
     lay = layout(p)
     a, t, L, w = p.feet.size_m, p.body.thickness_m, p.body.length_m, p.body.width_m
@@ -218,13 +219,29 @@ def build_spec(p: Params, drive_in_model: bool = False) -> mujoco.MjSpec:
         # half the spring's weight hangs on each connector
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.0006], pos=pos, mass=spring_mass / 2,
                       contype=0, conaffinity=0, rgba=[0.75, 0.75, 0.78, 1])
-    for name in ("rear", "front"):
-        _add_sole(spec, p, name, name)
-    next(q for q in spec.plugins if q.name == "spring").config = sma_config(SmaModel.from_params(s, p.thermal), p, drive_in_model)
+    if plugins:
+        for name in ("rear", "front"):
+            _add_sole(spec, p, name, name)
+        next(q for q in spec.plugins if q.name == "spring").config = sma_config(SmaModel.from_params(s, p.thermal),
+                                                                               p, drive_in_model)
+    else:
+        spec.delete(spec.actuator("heater"))  # and its plugin instance with it
+        heater = spec.add_actuator(name="heater", trntype=mujoco.mjtTrn.mjTRN_TENDON, target="sma_spring")
+        heater.ctrllimited, heater.ctrlrange, heater.gainprm[0] = mujoco.mjtLimited.mjLIMITED_TRUE, [0.0, 10.0], 0.0
     tendon = spec.tendon("sma_spring")  # coil-bind: a close-wound spring cannot pull shorter than L_A
     tendon.limited, tendon.range = mujoco.mjtLimited.mjLIMITED_TRUE, [s.austenite_length_m, 1.0]
     tendon.solref_limit = [c.contact_timeconst_s, 1.0]
     return spec
+
+
+def build_display_model(p: Params) -> mujoco.MjModel:
+    """The robot without its engine plugins, for a viewer that only draws it and cannot load them (MuJoCo Studio's
+    web page, which runs MuJoCo in the browser): the same bodies, joints, geoms and tendon, the heater a plain
+    actuator without force (its ``ctrl`` still the current), and ``nuserdata`` room for the plugins' state of the
+    model :func:`build_model` compiles (a frame's copy carries it there)."""
+    spec = build_spec(p, plugins=False)
+    spec.nuserdata = int(build_model(p).npluginstate)
+    return spec.compile()
 
 
 def build_model(p: Params) -> mujoco.MjModel:

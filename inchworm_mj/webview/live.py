@@ -3,7 +3,9 @@ every 50 ms), heater off until the panel starts the drive.
 
 Only :meth:`Simulation.advance_to` steps it. What Studio gets is a copy of MuJoCo's state
 (:meth:`LiveRun.show`) in a model and data of Studio's own, so nothing the browser sends (state
-edits, perturbations, a history frame loaded while scrubbing) reaches the simulation.
+edits, perturbations, a history frame loaded while scrubbing) reaches the simulation. That model is the robot
+without its engine plugins (:func:`inchworm_mj.core.build.build_display_model`: Studio's page runs MuJoCo in the
+browser, which cannot load them); the plugins' state travels in its ``userdata``.
 """
 
 from __future__ import annotations
@@ -13,11 +15,13 @@ import argparse
 import mujoco
 import numpy as np
 
+from inchworm_mj.core.build import build_display_model
 from inchworm_mj.core.params import Params
 from inchworm_mj.core.sim import Simulation
 from inchworm_mj.webview.heater import DriveSettings, SwitchedDrive, current_limit_a, drive_params
 
-STATE = int(mujoco.mjtState.mjSTATE_INTEGRATION)  # what Studio streams and records: time, qpos, qvel, act, ctrl, ...
+# what a frame copies from the simulation (its plugins' state goes into the display model's userdata)
+STATE = int(mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_QVEL | mujoco.mjtState.mjSTATE_CTRL)
 
 
 class LiveRun:
@@ -35,14 +39,11 @@ class LiveRun:
         self.heater = SwitchedDrive()
         self._new_sim()
         self._state = np.empty(mujoco.mj_stateSize(self.sim.model, STATE))
+        self.model = build_display_model(params)  # what Studio shows
 
     def _new_sim(self) -> None:
         """A new simulation settled on the floor, driven by the panel's heater."""
         self.sim = Simulation(self.params, self.heater)
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.sim.model
 
     @property
     def time_s(self) -> float:
@@ -59,9 +60,11 @@ class LiveRun:
         return self.sim.sample()
 
     def show(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """Copy MuJoCo's state into Studio's ``data``, its time the drive time (s)."""
+        """Copy MuJoCo's state into Studio's ``data`` (of the display model), the plugins' state into its
+        ``userdata``, its time the drive time (s)."""
         mujoco.mj_getState(self.sim.model, self.sim.data, self._state, STATE)
         mujoco.mj_setState(model, data, self._state, STATE)
+        data.userdata[:] = self.sim.data.plugin_state
         data.time = self.sim.time_s
 
     def start_drive(self, settings: DriveSettings) -> None:

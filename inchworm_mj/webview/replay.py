@@ -16,7 +16,8 @@ import mujoco
 import numpy as np
 
 from inchworm_mj.core import bounds
-from inchworm_mj.core.build import build_model
+from inchworm_mj.core.actuator import sma_state_address
+from inchworm_mj.core.build import build_display_model, build_model
 from inchworm_mj.core.config import surface_names
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.core.inputs import read_columns, read_text
@@ -87,9 +88,8 @@ class ReplayRun:
                                          ("period_s", self.params.run.period_s))))
         self.title = f"replay of {directory} ({self.params.surface.name})"
         self.max_current_a = current_limit_a(self.params)
-        self.model = build_model(self.params)
-        heater = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "heater")
-        self._sma = int(self.model.plugin_stateadr[self.model.actuator_plugin[heater]])  # the SMA plugin's state
+        self.model = build_display_model(self.params)  # what Studio shows: the robot without its plugins
+        self._sma = sma_state_address(build_model(self.params))  # the SMA plugin's state, in the display's userdata
         self.frame_s = float(self.rows[1, 0] - self.rows[0, 0])
         self.end_s = float(self.rows[-1, 0])
         self.restart()
@@ -117,7 +117,7 @@ class ReplayRun:
         data.qpos[:] = self._fit.qpos(*(self._col(c) for c in ("rear_x_m", "rear_z_m", "front_x_m", "front_z_m",
                                                                  "sma_length_m")))
         data.qvel[:] = 0.0
-        data.plugin_state[self._sma:self._sma + 2] = self._col("sma_temp_k"), self._col("martensite_frac")
+        data.userdata[self._sma:self._sma + 2] = self._col("sma_temp_k"), self._col("martensite_frac")
         data.ctrl[:] = self._col("current_a")
         data.time = self.time_s
 
