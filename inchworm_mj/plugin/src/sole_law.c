@@ -33,9 +33,11 @@ double sole_slip_speed(double deflection_m, double stiffness_n_m, double scale_n
   /* upper bounds of the root: the spring alone at its force (s = 0), and the whole deflection slid (s = x / dt) */
   double y = kx / scale_n;
   double log_arg = log(0.5 * deflection_m / (ref_speed_m_s * dt)) + ratio;
-  double bound = log_arg > 20.0 ? log_arg + log(2.0) : asinh(exp(log_arg));
-  if (bound < y) {
-    y = bound;
+  if (y >= log_arg) {  /* below it the second bound, asinh(e^log_arg) > log_arg + ln 2, cannot be the smaller */
+    double bound = log_arg > 20.0 ? log_arg + log(2.0) : asinh(exp(log_arg));
+    if (bound < y) {
+      y = bound;
+    }
   }
   double kdv = stiffness_n_m * dt * ref_speed_m_s;
   for (int i = 0; i < 100; i++) {
