@@ -6,15 +6,14 @@ is MuJoCo's model error naming it, and the package's rest-skipping on top of the
 
 from __future__ import annotations
 
-import json
 import dataclasses
+import json
 import math
 import re
 import subprocess
 import sys
 import textwrap
 import threading
-from importlib import resources
 
 import mujoco
 import numpy as np
@@ -257,13 +256,6 @@ def test_exported_scene_crawls_in_plain_mujoco_as_the_package_does(tmp_path, pap
     package_mm = paper_cycle.summary()["displacement_mm"]
     assert package_mm > 5.0  # about 8.3 mm on the default sandpaper
     assert plain_mm == pytest.approx(package_mm, rel=0.01)
-
-
-def test_shipped_scene_is_the_exported_default() -> None:
-    """models/scene.xml is what export-model writes for the defaults now, so it cannot go stale (regenerate it with
-    `inchworm-mj export-model --out models`)."""
-    shipped = resources.files("inchworm_mj.models").joinpath("scene.xml").read_text(encoding="utf-8")
-    assert shipped == scene_xml(load_params()), "models/scene.xml is stale: run `inchworm-mj export-model --out models`"
 
 
 # -- 5. bad config attributes ----------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ from inchworm_mj.core.config import load_params
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.experiments.bench import table2_study
 from inchworm_mj.core.params import PAPER_PRESETS
-from inchworm_mj.core.sma.force import affine_bias, paper_strain, paper_stress
+from inchworm_mj.core.sma.force import paper_strain, paper_stress
 
 HOT_LENGTH_M, SET_M = 0.030, 0.020  # [paper] close-wound hot length, martensitic set (50 mm cold - 30 mm hot)
 TABLE_2_6MM = (127.1, -4.0, -0.1, 6254.5, -249.0, 4.2)  # [paper] Table 2, 6 mm contraction: A1 A2 A3 B1 B2 B3
@@ -54,20 +54,6 @@ def test_forces_follow_the_stated_laws(length_mm, temp_c, xi) -> None:
 
 
 MODELS = {"spring": sma_model(), "paper": sma_model(spring={"force_law": "paper"})}
-
-
-@given(at_mm=st.floats(30.0, 55.0), length_mm=st.floats(30.0, 55.0), temp_c=st.floats(20.0, 150.0),
-       xi=st.floats(0.0, 1.0), law=st.sampled_from(["spring", "paper"]))
-def test_the_affine_bias_is_the_force_law_at_its_length(at_mm, length_mm, temp_c, xi, law) -> None:
-    """MuJoCo's force offset + rate L, taken at ``at``, is minus the tension there, and follows the law's slope: the
-    spring law exactly at every length (it is affine), eq. 7 as its tangent."""
-    m, at, length, temp = MODELS[law], at_mm * 1e-3, length_mm * 1e-3, temp_c + 273.15
-    tension, slope = m.tension_line(at, temp, xi)
-    offset, rate = affine_bias(tension, slope, at)
-    assert offset + rate * at == pytest.approx(-tension, rel=1e-9, abs=1e-9)
-    assert rate == -slope
-    if law == "spring":
-        assert offset + rate * length == pytest.approx(-m.tension_line(length, temp, xi)[0], rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("law", ["spring", "paper"])

@@ -44,7 +44,7 @@ def sma_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     copied into its userdata at the place the simulated model keeps it."""
     assert model.nplugin == 0  # Studio's page runs MuJoCo in the browser, which cannot load the plugins
     adr = sma_state_address(build_model(load_params()))
-    return data.userdata[adr:adr + 7]
+    return data.userdata[adr:adr + 6]  # T, xi, the fronts, the sleeve's T, the current
 
 
 def row(**values: float) -> np.ndarray:

@@ -14,10 +14,11 @@ import mujoco
 import numpy as np
 
 from inchworm_mj.core.params import Params
+from inchworm_mj.core.plugin import config_value
 from inchworm_mj.core.sma.kinetics import INITIAL_MARTENSITE
 from inchworm_mj.core.sma.model import SmaModel
 
-CURRENT, TENSION, STATE_SIZE = 5, 6, 7  # the SMA plugin's state after the law's five (plugins.h: SMA_CURRENT ...)
+CURRENT, STATE_SIZE = 5, 6  # the SMA plugin's state after the law's five: the last step's current (plugins.h)
 
 
 def sma_config(sma: SmaModel, params: Params, drive_in_model: bool) -> dict[str, str]:
@@ -26,9 +27,9 @@ def sma_config(sma: SmaModel, params: Params, drive_in_model: bool) -> dict[str,
     on (the plugin switches the heater itself)."""
     run = params.run
     drive = (run.current_a, run.period_s, run.duty * run.period_s, run.settle_s) if drive_in_model else (0, 0, 0, 0)
-    return {**sma.plugin_config(), "damping_n_s_m": repr(float(params.spring.damping_n_s_m)),
-            "initial_martensite": repr(INITIAL_MARTENSITE),
-            **{key: repr(float(value)) for key, value in
+    return {**sma.plugin_config(), "damping_n_s_m": config_value(params.spring.damping_n_s_m),
+            "initial_martensite": config_value(INITIAL_MARTENSITE),
+            **{key: config_value(value) for key, value in
                zip(("drive_current_a", "drive_period_s", "drive_on_s", "drive_start_s"), drive)}}
 
 

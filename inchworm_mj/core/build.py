@@ -234,13 +234,13 @@ def build_spec(p: Params, drive_in_model: bool = False, plugins: bool = True) ->
     return spec
 
 
-def build_display_model(p: Params) -> mujoco.MjModel:
-    """The robot without its engine plugins, for a viewer that only draws it and cannot load them (MuJoCo Studio's
-    web page, which runs MuJoCo in the browser): the same bodies, joints, geoms and tendon, the heater a plain
-    actuator without force (its ``ctrl`` still the current), and ``nuserdata`` room for the plugins' state of the
-    model :func:`build_model` compiles (a frame's copy carries it there)."""
+def build_display_model(p: Params, model: mujoco.MjModel) -> mujoco.MjModel:
+    """The robot of ``model`` (:func:`build_model` of ``p``) without its engine plugins, for a viewer that only draws
+    it and cannot load them (MuJoCo Studio's web page, which runs MuJoCo in the browser): the same bodies, joints,
+    geoms and tendon, the heater a plain actuator without force (its ``ctrl`` still the current), and ``nuserdata``
+    room for ``model``'s plugin state (a frame's copy carries it there)."""
     spec = build_spec(p, plugins=False)
-    spec.nuserdata = int(build_model(p).npluginstate)
+    spec.nuserdata = int(model.npluginstate)
     return spec.compile()
 
 

@@ -26,15 +26,11 @@ import numpy as np
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.core.friction import SoleLaw
 from inchworm_mj.core.params import FootFriction
+from inchworm_mj.core.plugin import config_value
 
 SETTLED_AGE_S = 3600.0  # the tips' contacts when a run starts: set down an hour ago (a dwell peak, if on, fully regained)
 # the sole plugin's state after the rows' elements and shares (plugins.h: SOLE_LOAD ...)
 LOAD, SLIDING, TOUCHING, FORCE_X, FORCE_Y, TAIL = range(6)
-
-
-def numbers(values) -> str:
-    """Numbers as a plugin config value: space-separated, each exactly (repr)."""
-    return " ".join(repr(float(v)) for v in np.atleast_1d(values))
 
 
 def sole_config(law: SoleLaw, friction: FootFriction, name: str) -> dict[str, str]:
@@ -43,12 +39,12 @@ def sole_config(law: SoleLaw, friction: FootFriction, name: str) -> dict[str, st
     surface's coefficients for this foot and the tips' rate law."""
     return {
         "geom": f"{name}_foot", "site": f"{name}_sole", "floor": "floor",
-        "rows_x_m": numbers(law.rows_x_m), "k_n_m": numbers(law.row_k), "w": numbers(law.w),
-        "static": numbers(friction.static), "kinetic": numbers(friction.kinetic),
-        "length_m": numbers(law.bristle_length_m), "damping_time_s": numbers(law.damping_time_s),
-        "rate": numbers(law.rate), "ref_speed_m_s": numbers(law.ref_speed_m_s), "dwell": numbers(law.dwell),
-        "heal_s": numbers(law.heal_s), "memory_m": numbers(law.memory_m), "held_slip_m_s": numbers(law.held_slip_m_s),
-        "settled_age_s": numbers(SETTLED_AGE_S),
+        "rows_x_m": config_value(law.rows_x_m), "k_n_m": config_value(law.row_k), "w": config_value(law.w),
+        "static": config_value(friction.static), "kinetic": config_value(friction.kinetic),
+        "length_m": config_value(law.bristle_length_m), "damping_time_s": config_value(law.damping_time_s),
+        "rate": config_value(law.rate), "ref_speed_m_s": config_value(law.ref_speed_m_s), "dwell": config_value(law.dwell),
+        "heal_s": config_value(law.heal_s), "memory_m": config_value(law.memory_m), "held_slip_m_s": config_value(law.held_slip_m_s),
+        "settled_age_s": config_value(SETTLED_AGE_S),
     }
 
 

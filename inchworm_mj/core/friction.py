@@ -56,21 +56,15 @@ class _Law:
 
 def _bind() -> type[_Law]:
     if _Law.rows_step is None:
-        from inchworm_mj.core import plugin
+        from inchworm_mj.core.plugin import function
 
-        lib, d, i, dp = plugin.library(), ctypes.c_double, ctypes.c_int, ctypes.POINTER(ctypes.c_double)
-        for fn, args, res in (
-                (lib.inchworm_sole_rows_step, [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, i, i, dp, dp, _DOUBLES,
-                                               _DOUBLES, d, d, dp, _DOUBLES], i),
-                (lib.inchworm_sole_row_shares, [_DOUBLES, i, d, _DOUBLES], i),
-                (lib.inchworm_sole_slip_speed, [d, d, d, d, d, d], d),
-                (lib.inchworm_sole_contact_age, [d, d, d, d], d),
-                (lib.inchworm_sole_directional_coefficient, [dp, d, d], d)):
-            fn.argtypes, fn.restype = args, res
-        _Law.row_shares, _Law.slip_speed = lib.inchworm_sole_row_shares, lib.inchworm_sole_slip_speed
-        _Law.contact_age = lib.inchworm_sole_contact_age
-        _Law.directional_coefficient = lib.inchworm_sole_directional_coefficient
-        _Law.rows_step = lib.inchworm_sole_rows_step
+        d, i, dp = ctypes.c_double, ctypes.c_int, ctypes.POINTER(ctypes.c_double)
+        _Law.row_shares = function("inchworm_sole_row_shares", [_DOUBLES, i, d, _DOUBLES], i)
+        _Law.slip_speed = function("inchworm_sole_slip_speed", [d, d, d, d, d, d], d)
+        _Law.contact_age = function("inchworm_sole_contact_age", [d, d, d, d], d)
+        _Law.directional_coefficient = function("inchworm_sole_directional_coefficient", [dp, d, d], d)
+        _Law.rows_step = function("inchworm_sole_rows_step", [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, i, i, dp, dp,
+                                                              _DOUBLES, _DOUBLES, d, d, dp, _DOUBLES], i)
     return _Law
 
 

@@ -10,6 +10,7 @@ import shutil
 import tempfile
 import threading
 from importlib import resources
+from collections.abc import Iterable
 from pathlib import Path
 
 from inchworm_mj.core.assets import InstallationError
@@ -20,6 +21,12 @@ _lock = threading.Lock()
 _loaded: Path | None = None  # the library MuJoCo has registered in this process (loading twice: duplicate names)
 _cdll: ctypes.CDLL | None = None
 _extracted: dict[str, Path] = {}  # a zipped install's library, copied out once per process (dlopen needs a file)
+
+
+def config_value(values: Iterable[float] | float) -> str:
+    """Numbers as a plugin config attribute's value: space-separated, each exactly (``repr``, read back bit for bit
+    by the plugins' ``strtod``)."""
+    return " ".join(repr(float(v)) for v in (values if isinstance(values, Iterable) else (values,)))
 
 
 def library_path() -> Path:
@@ -65,3 +72,10 @@ def library() -> ctypes.CDLL:
         if _cdll is None:
             _cdll = ctypes.CDLL(str(path))
         return _cdll
+
+
+def function(name: str, argtypes: list, restype: object = None) -> ctypes._CFuncPtr:
+    """The library's C function ``name`` with its argument and result types set (the same object on every call)."""
+    fn = getattr(library(), name)
+    fn.argtypes, fn.restype = argtypes, restype
+    return fn

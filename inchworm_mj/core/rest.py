@@ -20,7 +20,7 @@ import numpy as np
 
 from inchworm_mj.core.actuator import SpringActuator
 from inchworm_mj.core.contact import BristledFoot
-from inchworm_mj.core.plugin import library
+from inchworm_mj.core.plugin import function
 
 
 class Rest:
@@ -28,11 +28,10 @@ class Rest:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, feet: list[BristledFoot],
                  spring: SpringActuator, interval_s: float, speed_m_s: float, force_n: float) -> None:
-        self._model, self._data, self._feet, self._spring = model, data, feet, spring
+        self._data, self._feet, self._spring = data, feet, spring
         self._qvel, self._qacc, self._plugin_state = data.qvel, data.qacc, data.plugin_state
         self._interval_s, self._speed, self._force = interval_s, speed_m_s, force_n
-        self._rest = library().inchworm_rest
-        self._rest.argtypes, self._rest.restype = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int), None
+        self._rest = function("inchworm_rest", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int])
         self._pointers = (ctypes.c_void_p(model._address), ctypes.c_void_p(data._address))
         self.resting = False  # this interval takes no physics steps
         self.rested_s = 0.0  # simulated time spent at rest, without physics steps (s)

@@ -39,7 +39,7 @@ class LiveRun:
         self.heater = SwitchedDrive()
         self._new_sim()
         self._state = np.empty(mujoco.mj_stateSize(self.sim.model, STATE))
-        self.model = build_display_model(params)  # what Studio shows
+        self.model = build_display_model(params, self.sim.model)  # what Studio shows
 
     def _new_sim(self) -> None:
         """A new simulation settled on the floor, driven by the panel's heater."""

@@ -88,8 +88,9 @@ class ReplayRun:
                                          ("period_s", self.params.run.period_s))))
         self.title = f"replay of {directory} ({self.params.surface.name})"
         self.max_current_a = current_limit_a(self.params)
-        self.model = build_display_model(self.params)  # what Studio shows: the robot without its plugins
-        self._sma = sma_state_address(build_model(self.params))  # the SMA plugin's state, in the display's userdata
+        simulated = build_model(self.params)
+        self.model = build_display_model(self.params, simulated)  # what Studio shows: the robot without its plugins
+        self._sma = sma_state_address(simulated)  # the SMA plugin's state, in the display's userdata
         self.frame_s = float(self.rows[1, 0] - self.rows[0, 0])
         self.end_s = float(self.rows[-1, 0])
         self.restart()

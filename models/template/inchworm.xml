@@ -51,8 +51,8 @@
 
   <actuator>
     <!-- the heater: ctrl = heater current (A); the plugin's state = [temperature K, martensite fraction, the
-         kinetics' heating and cooling fronts, the silicone sleeve's temperature K, the last step's current A and
-         tension N], advanced every physics step; its force is the spring's tension on the tendon (with the
+         kinetics' heating and cooling fronts, the silicone sleeve's temperature K, the last step's current A],
+         advanced every physics step; its force is the spring's tension on the tendon (with the
          spring's damping while taut). forcerange keeps the force a tension. -->
     <plugin name="heater" instance="spring" tendon="sma_spring" forcelimited="true" forcerange="-1000 0"
             ctrllimited="true" ctrlrange="0 10"/>

@@ -1,6 +1,5 @@
-"""Spring force laws (N, m, Pa): the one-way spring law tension = k(xi) (L - L_A - xi delta_L) (:class:`SpringLaw`),
-MuJoCo's affine bias of a force law (:func:`affine_bias`), and the paper's constitutive polynomial (eq. 7; its
-Table 2 presets are ``inchworm_mj.core.params.PAPER_PRESETS``)."""
+"""Spring force laws (N, m, Pa): the one-way spring law tension = k(xi) (L - L_A - xi delta_L) (:class:`SpringLaw`)
+and the paper's constitutive polynomial (eq. 7; its Table 2 presets are ``inchworm_mj.core.params.PAPER_PRESETS``)."""
 
 from __future__ import annotations
 
@@ -34,12 +33,6 @@ class SpringLaw:
         """(tension N, d tension / d length N/m) at this length and phase, before clamping (affine in length)."""
         rate, free = self.line(xi)
         return rate * (length_m - free), rate
-
-
-def affine_bias(tension_n: float, slope_n_m: float, length_m: float) -> tuple[float, float]:
-    """MuJoCo's affine bias (offset N, rate N/m: actuator force = offset + rate L) of a force law taken at
-    ``length_m``: force = -(tension + slope (L - length)), a tension pulls the connectors together."""
-    return slope_n_m * length_m - tension_n, -slope_n_m
 
 
 def equivalent_stress(force_n: float, shear_stress_per_force_pa_n: float) -> float:

@@ -26,6 +26,7 @@ import numpy as np
 
 from inchworm_mj.core.errors import ConfigError
 from inchworm_mj.core.params import PAPER_PRESETS, ZERO_C_IN_K, SpringParams, ThermalParams
+from inchworm_mj.core.plugin import config_value, function
 from inchworm_mj.core.sma import force as force_law
 from inchworm_mj.core.sma import kinetics, thermal
 from inchworm_mj.core.sma.spring import SpringGeometry, geometry
@@ -51,21 +52,13 @@ class _Law:
 
 def _bind() -> type[_Law]:
     if _Law.step is None:
-        from inchworm_mj.core import plugin
-
-        lib, dp, d = plugin.library(), ctypes.POINTER(ctypes.c_double), ctypes.c_double
-        lib.inchworm_sma_constant_count.argtypes, lib.inchworm_sma_constant_count.restype = [], ctypes.c_int
-        lib.inchworm_sma_constant_name.argtypes = [ctypes.c_int]
-        lib.inchworm_sma_constant_name.restype = ctypes.c_char_p
-        _Law.names = tuple(lib.inchworm_sma_constant_name(i).decode()
-                           for i in range(lib.inchworm_sma_constant_count()))
-        for fn, args in ((lib.inchworm_sma_tension_line, [dp, d, d, d, dp]),
-                         (lib.inchworm_sma_step_at_stress, [dp, dp, d, d, d, dp]),
-                         (lib.inchworm_sma_transform, [dp, d, d, d, d, d, dp]),
-                         (lib.inchworm_sma_step, [dp, dp, d, d, d, dp])):
-            fn.argtypes, fn.restype = args, None
-        _Law.tension_line, _Law.transform = lib.inchworm_sma_tension_line, lib.inchworm_sma_transform
-        _Law.step_at_stress, _Law.step = lib.inchworm_sma_step_at_stress, lib.inchworm_sma_step
+        dp, d = ctypes.POINTER(ctypes.c_double), ctypes.c_double
+        name = function("inchworm_sma_constant_name", [ctypes.c_int], ctypes.c_char_p)
+        _Law.names = tuple(name(i).decode() for i in range(function("inchworm_sma_constant_count", [], ctypes.c_int)()))
+        _Law.tension_line = function("inchworm_sma_tension_line", [dp, d, d, d, dp])
+        _Law.step_at_stress = function("inchworm_sma_step_at_stress", [dp, dp, d, d, d, dp])
+        _Law.transform = function("inchworm_sma_transform", [dp, d, d, d, d, d, dp])
+        _Law.step = function("inchworm_sma_step", [dp, dp, d, d, d, dp])
     return _Law
 
 
@@ -187,14 +180,14 @@ class SmaModel:
 
     def plugin_config(self) -> dict[str, str]:
         """:attr:`constants` as the "inchworm.sma" plugin's config attributes (``<config key=... value=...>``):
-        the codes as its words, numbers as ``repr`` (they read back exactly)."""
+        the codes as its words, numbers exactly (:func:`inchworm_mj.core.plugin.config_value`)."""
         words = {"kinetics": KINETICS_CODES, "force_law": FORCE_LAW_CODES, "embedded": ASSEMBLY_CODES}
         out = {}
         for name, value in zip(constant_names(), self.constants.tolist(), strict=True):
             if name in words:
                 out[name] = next(word for word, code in words[name].items() if code == value)
             else:
-                out[name] = repr(value)
+                out[name] = config_value(value)
         return out
 
     @classmethod

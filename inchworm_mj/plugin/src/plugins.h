@@ -13,8 +13,8 @@
 
 /* The sole plugin's state layout for rows R and elements n: z (R n 2), age (R n), shares (R), then these. */
 enum { SOLE_LOAD = 0, SOLE_SLIDING, SOLE_TOUCHING, SOLE_FORCE_X, SOLE_FORCE_Y, SOLE_TAIL };
-/* The SMA plugin's state: the law's five (sma_law.h), then the heater current and the tension of the last step. */
-enum { SMA_CURRENT = 5, SMA_TENSION = 6, SMA_NSTATE = 7 };
+/* The SMA plugin's state: the law's five (sma_law.h), then the heater current of the last step. */
+enum { SMA_CURRENT = 5, SMA_NSTATE = 6 };
 
 void sole_register(void);
 void sma_register(void);

@@ -34,7 +34,7 @@ typedef struct {
   double damping_n_s_m, initial_martensite, drive_current_a, drive_period_s, drive_on_s, drive_start_s;
   /* the last compute's inputs, for advance */
   int computed;
-  double current_a, length_m;
+  double current_a, stress_pa;
 } Sma;
 
 static int nstate(const mjModel* m, int instance) {
@@ -181,7 +181,7 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability) {
   double force = -line[0] - s->damping_n_s_m * d->actuator_velocity[a];  /* connectors cannot push */
   d->actuator_force[m->actuator_outadr[a]] = force < 0.0 ? force : 0.0;
   s->current_a = heater_current(m, d, s);
-  s->length_m = length;
+  s->stress_pa = s->c.stress_per_force_pa_n * (line[0] > 0.0 ? line[0] : 0.0);  /* the wire's, at this tension */
   s->computed = 1;
 }
 
@@ -192,11 +192,8 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   }
   s->computed = 0;
   mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
-  double line[2];
-  sma_tension_line(&s->c, s->length_m, state[0], state[1], line);
-  sma_step(&s->c, state, s->current_a, s->length_m, m->opt.timestep, state);
+  sma_step_at_stress(&s->c, state, s->current_a, s->stress_pa, m->opt.timestep, state);
   state[SMA_CURRENT] = s->current_a;
-  state[SMA_TENSION] = line[0] > 0.0 ? line[0] : 0.0;
 }
 
 void sma_rest(const mjModel* m, mjData* d, int instance, int nsteps) {
@@ -204,12 +201,9 @@ void sma_rest(const mjModel* m, mjData* d, int instance, int nsteps) {
   mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
   double length = d->actuator_length[s->actuator], dt = m->opt.timestep, time = d->time;
   for (int i = 0; i < nsteps; i++) {
-    double line[2];
     double current = heater_current(m, d, s);
-    sma_tension_line(&s->c, length, state[0], state[1], line);
     sma_step(&s->c, state, current, length, dt, state);
     state[SMA_CURRENT] = current;
-    state[SMA_TENSION] = line[0] > 0.0 ? line[0] : 0.0;
     d->time += dt;
   }
   d->time = time;
